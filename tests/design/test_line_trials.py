@@ -1,0 +1,44 @@
+"""One-pixel line trials (thesis figs. 76/83): sub-pixel position per trial, +-px summary."""
+import numpy as np
+import pytest
+
+from slgui.core.diagnostics import analyze_line_trials, line_profile_positions
+
+
+def _line_image(pos, h=40, w=64, sigma=1.0, amp=120.0, bg=20.0, noise=1.0, rng=None,
+                horizontal=False):
+    x = np.arange(w if not horizontal else h)
+    prof = bg + amp * np.exp(-0.5 * ((x - pos) / sigma) ** 2)
+    img = np.tile(prof, (h if not horizontal else w, 1))
+    if rng is not None:
+        img = img + rng.normal(0, noise, img.shape)
+    return img.T if horizontal else img
+
+
+def test_subpixel_position_single_image():
+    pos = line_profile_positions(_line_image(30.3))
+    assert np.nanmedian(pos) == pytest.approx(30.3, abs=0.02)
+    pos_h = line_profile_positions(_line_image(17.6, horizontal=True), "horizontal")
+    assert np.nanmedian(pos_h) == pytest.approx(17.6, abs=0.02)
+
+
+def test_trials_recover_injected_vibration():
+    rng = np.random.default_rng(3)
+    shifts = rng.uniform(-2.0, 2.0, 50)                       # +-2 px, as thesis fig. 76a
+    imgs = [_line_image(30 + s, rng=rng) for s in shifts]
+    r = analyze_line_trials(imgs)
+    np.testing.assert_allclose(r.deviations, shifts - shifts.mean(), atol=0.05)
+    assert r.plus_minus == pytest.approx(np.abs(shifts - shifts.mean()).max(), abs=0.05)
+    assert r.peak_to_peak == pytest.approx(np.ptp(shifts), abs=0.08)
+    # projector pixels: 2 camera px per projector px
+    assert analyze_line_trials(imgs, px_scale=0.5).plus_minus == pytest.approx(
+        r.plus_minus / 2, rel=1e-9)
+
+
+def test_bad_trials_raise():
+    with pytest.raises(ValueError, match="at least 2"):
+        analyze_line_trials([_line_image(3.0)])
+    with pytest.raises(ValueError, match="no line"):
+        analyze_line_trials([np.zeros((10, 10)), np.zeros((10, 10))])
+    with pytest.raises(ValueError, match="orientation"):
+        line_profile_positions(np.zeros((5, 5)), "diagonal")
