@@ -42,7 +42,7 @@ class DecodeOptions:
     sensor_bits: int | None = None       # default: 8 for uint8, 16 for uint16 (set 10/12!)
     saturation_level: float | None = None  # default: the sensor maximum
     refine_tol: float = 0.35             # coarse error allowed, in periods of the finer set
-    crt_tol: float = 0.3                 # CRT fraction disagreement allowed, in units
+    crt_tol: float = 0.35                # CRT fraction disagreement allowed, in units
     spatial_check: bool = True
     channels: tuple[str, ...] | None = None   # decode only these (default: all)
 
@@ -160,7 +160,10 @@ class _ChannelDecoder:
         return absolute_single(phase, period, self.extent)
 
     def _refine(self, s, phase, period):
-        s, f = refine(s, phase, period, self.opts.refine_tol)
+        tol = self.opts.refine_tol
+        if self.next_period is not None:
+            tol = min(tol, 0.5 * self.next_period / period)
+        s, f = refine(s, phase, period, tol)
         self.failed |= f
         self.last_period = period
         return s
@@ -171,8 +174,17 @@ class _ChannelDecoder:
 
     def run(self) -> np.ndarray:
         s = None
-        for st in self.ch.stages:
+        self.gray_failed = None
+        stages = self.ch.stages
+        for i, st in enumerate(stages):
+            # a refined estimate feeds the next stage, which needs it within half its period
+            self.next_period = _first_period(stages[i + 1]) if i + 1 < len(stages) else None
             s = self._stage(st, s)
+        if self.gray_failed is not None and self.ch.stages[-1].kind == "gray":
+            # an unreliable bit matters only when the code is the final coordinate; before a
+            # phase refinement a misread boundary bit moves the estimate by one cell, which
+            # the half-period cells absorb (and the refinement residual still checks)
+            self.failed |= self.gray_failed
         return s
 
     def _stage(self, st: Stage, s):
@@ -190,12 +202,16 @@ class _ChannelDecoder:
             w2 = self._phase(st.sets[1], st.set_shifts[1])
             peq = st.resolved_period
             beat = beat_phase(w1.phase, w2.phase)
+            outer_next = self.next_period
+            self.next_period = p2
             if s is None:
                 s = self._absolute(beat, peq)
                 self.last_period = peq
             else:
                 s = self._refine(s, beat, peq)
+            self.next_period = p1
             s = self._refine(s, w2.phase, p2)
+            self.next_period = outer_next
             s = self._refine(s, w1.phase, p1)
             self._track(w2, len(st.sets[1]), p2)
             self._track(w1, len(st.sets[0]), p1)
@@ -228,7 +244,7 @@ class _ChannelDecoder:
                 thr = (w_.astype(np.float32) + b_.astype(np.float32)) / 2
             code, f, contrast = decode_gray(imgs, st.nbits, st.inverse, thr,
                                             o.gray_min_contrast * self.smax / 255.0)
-            self.failed |= f
+            self.gray_failed = f
             self.gray_contrast = contrast
             self.last_period = st.cell
             return (code.astype(np.float32) * np.float32(st.cell) + np.float32((st.cell - 1) / 2)
@@ -240,6 +256,15 @@ class _ChannelDecoder:
             return phase
         s = np.mod(fraction(phase, period) - np.float32(self.origin), np.float32(period))
         return s * np.float32(TWO_PI / period)
+
+
+def _first_period(st: Stage) -> float:
+    """Period of the first phase set a stage refines with."""
+    if st.kind == "phase":
+        return st.period
+    if st.kind == "heterodyne":
+        return st.resolved_period
+    return min(st.periods) if st.periods else st.cell
 
 
 def decode(ps: PatternSet, frames, options: DecodeOptions | None = None) -> Correspondence:
@@ -297,7 +322,7 @@ def decode(ps: PatternSet, frames, options: DecodeOptions | None = None) -> Corr
             oor = ~((s >= lo) & (s <= hi))
         failed = dec.failed.copy()
         ok = ~(bad_sat | shadow | low | failed | oor)
-        if opts.spatial_check and np.isfinite(dec.last_period):
+        if opts.spatial_check and ch.stages[-1].kind in ("phase", "heterodyne") and len(ch.stages) > 1:
             out = order_outliers(s, ok, dec.last_period)
             failed |= out
             ok &= ~out

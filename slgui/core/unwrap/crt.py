@@ -33,7 +33,7 @@ def crt_coefficients(l1: int, l2: int) -> tuple[int, int]:
 
 
 def crt_unwrap(phase1: np.ndarray, phase2: np.ndarray, l1: int, l2: int, unit: float = 1.0,
-               tol: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+               tol: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
     """Absolute coordinate in pixels and a failure mask from two coprime-period phases."""
     e1, e2 = crt_coefficients(l1, l2)
     L = l1 * l2

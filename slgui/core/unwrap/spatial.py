@@ -1,8 +1,10 @@
 """Spatial consistency check for unwrapped coordinates.
 
-A wrong fringe order moves a pixel by about one period. A pixel that differs by more than
-half the final period from at least three of its valid 4-neighbours is an isolated
-unwrapping failure (true depth edges disagree with one side only) and is masked.
+A wrong fringe order moves a pixel by about one period ``P``. The check predicts each pixel
+from its left/right and from its up/down neighbours (their mean, which follows any smooth
+gradient) and masks the pixel when *both* predictions miss by more than ``P/2``: an
+isolated order error misses both, while a true depth edge disturbs only the pair that
+straddles it.
 """
 from __future__ import annotations
 
@@ -11,18 +13,14 @@ import numpy as np
 __all__ = ["order_outliers"]
 
 
-def order_outliers(s: np.ndarray, valid: np.ndarray, period: float, min_votes: int = 3) -> np.ndarray:
-    h, w = s.shape
+def order_outliers(s: np.ndarray, valid: np.ndarray, period: float) -> np.ndarray:
     half = np.float32(period / 2)
-    votes = np.zeros((h, w), np.int8)
-    neighbours = np.zeros((h, w), np.int8)
     sv = np.where(valid, s, np.nan).astype(np.float32)
     pad = np.pad(sv, 1, constant_values=np.nan)
-    centre = pad[1:-1, 1:-1]
-    for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-        nb = pad[1 + dy : h + 1 + dy, 1 + dx : w + 1 + dx]
-        ok = np.isfinite(nb)
-        neighbours += ok
-        with np.errstate(invalid="ignore"):
-            votes += ok & (np.abs(centre - nb) > half)
-    return valid & (votes >= np.minimum(min_votes, np.maximum(neighbours, 1))) & (neighbours >= 2)
+    c = pad[1:-1, 1:-1]
+    h_pred = 0.5 * (pad[1:-1, :-2] + pad[1:-1, 2:])
+    v_pred = 0.5 * (pad[:-2, 1:-1] + pad[2:, 1:-1])
+    with np.errstate(invalid="ignore"):
+        h_bad = np.abs(c - h_pred) > half
+        v_bad = np.abs(c - v_pred) > half
+    return valid & h_bad & v_bad
