@@ -90,6 +90,7 @@ class XYZCompensation:
     smoothing: float = 0.0          # tps: RBFInterpolator smoothing
     grid_step_mm: float | None = None  # tps: baked grid spacing (default: extent / 24)
     margin_mm: float = 0.0          # allowed distance outside the reference bounding box
+    outside: str = "raise"          # pipeline policy for points outside: raise|keep|nan
     R: np.ndarray = field(default_factory=lambda: np.eye(3))   # eq. 23, for reporting
     T: np.ndarray = field(default_factory=lambda: np.zeros(3))
     transform_rms: float = 0.0
@@ -101,6 +102,8 @@ class XYZCompensation:
             raise ValueError("reference points and error vectors differ in count")
         ok = np.isfinite(self.measured).all(1) & np.isfinite(self.errors).all(1)
         self.measured, self.errors = self.measured[ok], self.errors[ok]
+        if self.outside not in ("raise", "keep", "nan"):
+            raise ValueError(f"outside must be 'raise', 'keep' or 'nan', got {self.outside!r}")
         if self.method not in _MIN_POINTS:
             raise ValueError(f"unknown compensation method {self.method!r} (use idw or tps)")
         if self.method == "idw" and not 1 <= int(self.k):
@@ -192,21 +195,26 @@ class XYZCompensation:
             res[fin & ~ins] = np.nan
         return res
 
-    def apply_pointmap(self, pm, outside: str = "keep"):
-        """A corrected copy of a ``PointMap`` (points outside kept, or blanked with 'nan')."""
+    def apply_pointmap(self, pm, outside: str | None = None):
+        """A corrected copy of a ``PointMap``; ``outside`` defaults to the table's policy."""
         from dataclasses import replace
 
-        pts = self.apply(np.where(pm.valid[..., None], pm.points, np.nan), outside=outside)
+        pts = self.apply(np.where(pm.valid[..., None], pm.points, np.nan),
+                         outside=outside or self.outside)
         valid = pm.valid & np.isfinite(pts).all(-1)
         pts = pts.astype(np.float32)
         pts[~valid] = np.nan
         return replace(pm, points=pts, valid=valid)
 
+    def apply_points(self, pm, corr=None, rig=None):
+        """Pipeline hook (``slgui.core.pipeline.reconstruct``): the corrected point map."""
+        return self.apply_pointmap(pm)
+
     # -- serialisation ------------------------------------------------------------------
     def to_dict(self) -> dict:
         return {"format": FORMAT, "version": 1, "method": self.method, "k": int(self.k),
                 "smoothing": float(self.smoothing), "grid_step_mm": self.grid_step_mm,
-                "margin_mm": float(self.margin_mm),
+                "margin_mm": float(self.margin_mm), "outside": self.outside,
                 "transform": {"R": self.R.tolist(), "T": self.T.tolist(),
                               "rms_mm": self.transform_rms},
                 "measured": np.round(self.measured, 6).tolist(),
@@ -222,6 +230,7 @@ class XYZCompensation:
                        k=int(d.get("k", 8)), smoothing=float(d.get("smoothing", 0.0)),
                        grid_step_mm=d.get("grid_step_mm"),
                        margin_mm=float(d.get("margin_mm", 0.0)),
+                       outside=d.get("outside", "raise"),
                        R=np.asarray(tr.get("R", np.eye(3)), float),
                        T=np.asarray(tr.get("T", np.zeros(3)), float),
                        transform_rms=float(tr.get("rms_mm", 0.0)))
@@ -231,7 +240,8 @@ class XYZCompensation:
 
 def build_xyz_compensation(world, measured, method: str = "idw", k: int = 8,
                            smoothing: float = 0.0, transform=None, margin_mm: float = 0.0,
-                           grid_step_mm: float | None = None) -> XYZCompensation:
+                           grid_step_mm: float | None = None,
+                           outside: str = "raise") -> XYZCompensation:
     """Reference look-up table from world and measured reference points (eqs. 23-24).
 
     ``transform``: ``(R, T)`` world -> sensor if known (e.g. the stage is aligned to the
@@ -253,8 +263,8 @@ def build_xyz_compensation(world, measured, method: str = "idw", k: int = 8,
         rms = float(np.sqrt(np.mean(np.sum((A @ R.T + T - B) ** 2, axis=1))))
     eps = error_vectors(A, B, R, T)
     return XYZCompensation(measured=B, errors=eps, method=method, k=k, smoothing=smoothing,
-                           grid_step_mm=grid_step_mm, margin_mm=margin_mm, R=R, T=T,
-                           transform_rms=rms)
+                           grid_step_mm=grid_step_mm, margin_mm=margin_mm, outside=outside,
+                           R=R, T=T, transform_rms=rms)
 
 
 def axis_improvement(true_pts, measured, corrected) -> dict:
