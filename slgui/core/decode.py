@@ -163,6 +163,9 @@ class _ChannelDecoder:
         tol = self.opts.refine_tol
         if self.next_period is not None:
             tol = min(tol, 0.5 * self.next_period / period)
+        # a Gray-code estimate is legitimately off by up to half a cell
+        tol = max(tol, self.coarse_err / period + 0.1)
+        self.coarse_err = 0.0
         s, f = refine(s, phase, period, tol)
         self.failed |= f
         self.last_period = period
@@ -175,6 +178,7 @@ class _ChannelDecoder:
     def run(self) -> np.ndarray:
         s = None
         self.gray_failed = None
+        self.coarse_err = 0.0
         stages = self.ch.stages
         for i, st in enumerate(stages):
             # a refined estimate feeds the next stage, which needs it within half its period
@@ -246,6 +250,7 @@ class _ChannelDecoder:
                                             o.gray_min_contrast * self.smax / 255.0)
             self.gray_failed = f
             self.gray_contrast = contrast
+            self.coarse_err = st.cell / 2
             self.last_period = st.cell
             return (code.astype(np.float32) * np.float32(st.cell) + np.float32((st.cell - 1) / 2)
                     + np.float32(self.origin))
