@@ -1,0 +1,37 @@
+"""Accuracy of a measured point map against ground truth (per-pixel 3D error)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PointAccuracy", "point_accuracy"]
+
+
+@dataclass(frozen=True)
+class PointAccuracy:
+    points: int            # valid measured points that have ground truth
+    coverage: float        # of the pixels that see the scene and are lit
+    rms_mm: float          # RMS of the 3D distance
+    rms_z_mm: float        # RMS of the depth error
+    p99_mm: float          # 99th percentile of the 3D distance
+    max_mm: float
+    spurious: int          # measured where the truth has no lit surface
+
+    def line(self) -> str:
+        return (f"{self.points} points, coverage {100 * self.coverage:.1f} %, RMS "
+                f"{1000 * self.rms_mm:.1f} um (z {1000 * self.rms_z_mm:.1f} um), "
+                f"p99 {1000 * self.p99_mm:.1f} um, max {1000 * self.max_mm:.1f} um")
+
+
+def point_accuracy(points: np.ndarray, valid: np.ndarray, truth: np.ndarray,
+                   truth_valid: np.ndarray) -> PointAccuracy:
+    both = valid & truth_valid
+    if not both.any():
+        raise ValueError("no measured point overlaps the ground truth")
+    e = points[both].astype(np.float64) - truth[both].astype(np.float64)
+    d = np.linalg.norm(e, axis=1)
+    return PointAccuracy(points=int(both.sum()), coverage=float(both.sum() / max(1, truth_valid.sum())),
+                         rms_mm=float(np.sqrt(np.mean(d ** 2))), rms_z_mm=float(np.sqrt(np.mean(e[:, 2] ** 2))),
+                         p99_mm=float(np.percentile(d, 99)), max_mm=float(d.max()),
+                         spurious=int((valid & ~truth_valid).sum()))
