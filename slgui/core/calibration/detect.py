@@ -73,7 +73,7 @@ def to_gray8(image: np.ndarray) -> np.ndarray:
     lo, hi = np.percentile(f, (0.1, 99.9))
     if hi <= lo:
         hi = lo + 1.0
-    return np.clip((f - lo) * (255.0 / (hi - lo)), 0, 255).astype(np.uint8)
+    return np.clip(np.rint((f - lo) * (255.0 / (hi - lo))), 0, 255).astype(np.uint8)
 
 
 def _min_spacing(points: np.ndarray, pattern_size: tuple[int, int]) -> float:
