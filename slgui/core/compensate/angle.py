@@ -66,19 +66,39 @@ def angle_sensitivity(pattern_angle_deg: float, du: float, dv: float) -> float:
     return abs(du * math.cos(a) + dv * math.sin(a)) / n
 
 
-def optimal_fringe_angle(du, dv, mask=None, min_shift_px: float = 0.5) -> FringeAngle:
+def _masked_mean(a: np.ndarray, size: int) -> np.ndarray:
+    """Box mean over finite values only (normalised convolution); NaN where none."""
+    import cv2
+
+    fin = np.isfinite(a)
+    num = cv2.blur(np.where(fin, a, 0.0), (size, size), borderType=cv2.BORDER_REFLECT)
+    den = cv2.blur(fin.astype(np.float64), (size, size), borderType=cv2.BORDER_REFLECT)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0.5, num / den, np.nan)
+
+
+def optimal_fringe_angle(du, dv, mask=None, min_shift_px: float = 0.5,
+                         smooth: int = 5) -> FringeAngle:
     """Eq. 19 from per-pixel correspondence shifts ``du``, ``dv`` (block minus plane, px).
 
-    Pixels with a shift below ``min_shift_px`` (off the block) or NaN are ignored.
+    The shift maps are averaged over ``smooth`` x ``smooth`` pixels (phase noise
+    of coarse patterns is comparable to the shift of a small block); pixels whose
+    filtered shift is below ``min_shift_px`` and below half of the largest shifts (the
+    95th percentile) -- i.e. off the block -- or NaN are ignored.
     """
     du = np.asarray(du, dtype=np.float64)
     dv = np.asarray(dv, dtype=np.float64)
     if du.shape != dv.shape:
         raise ValueError(f"du {du.shape} and dv {dv.shape} differ in shape")
+    if smooth > 1 and du.ndim == 2:
+        du = _masked_mean(du, int(smooth))
+        dv = _masked_mean(dv, int(smooth))
     m = np.isfinite(du) & np.isfinite(dv)
     if mask is not None:
         m &= np.asarray(mask, bool)
-    m &= np.hypot(du, dv) >= min_shift_px
+    mag = np.hypot(du, dv)
+    big = float(np.percentile(mag[m], 95)) if m.any() else 0.0
+    m &= mag >= max(min_shift_px, 0.5 * big)
     n = int(m.sum())
     if n < 10:
         raise ValueError(f"only {n} pixels show a correspondence shift >= {min_shift_px} px: "
