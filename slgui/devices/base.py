@@ -12,7 +12,7 @@ import logging
 import threading
 from dataclasses import dataclass, field
 
-from .errors import DeviceStateError
+from .errors import DeviceError, DeviceStateError
 
 __all__ = ["Device", "DeviceInfo", "locked", "check_timeout"]
 
@@ -80,10 +80,13 @@ class Device(abc.ABC):
 
     @locked
     def close(self) -> None:
+        """Close; a device that already vanished is logged, not raised (close leaves it safe)."""
         if self._opened:
             self.log.debug("close")
             try:
                 self._do_close()
+            except DeviceError as e:
+                self.log.warning("%s %r: error while closing (ignored): %s", self.role, self.name, e)
             finally:
                 self._opened = False
 

@@ -244,7 +244,10 @@ class GenTLCamera(Camera):
             except Exception as e:
                 raise DeviceError(f"camera {self.name!r}: cannot open GenTL device "
                                   f"{self._dev_info.get('id_')}: {e}") from None
-            self._ia.num_buffers = self.num_buffers
+            n = max(self.num_buffers, int(getattr(self._ia, "min_num_buffers", 1)))
+            if n != self.num_buffers:
+                self.log.info("producer needs >= %d buffers; using %d", n, n)
+            self._ia.num_buffers = n
             self._nm = self._ia.remote_device.node_map
             self._install_incomplete_counter()
             self._configure_initial()

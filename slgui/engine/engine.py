@@ -507,7 +507,7 @@ class Engine:
         self._cancel.clear()
         self._pause.clear()
         res = RunResult(run_id=run_id, kind=seq.kind, reason=reason, message=msg, data=data,
-                        duration_s=time.monotonic() - t0)
+                        duration_s=time.monotonic() - t0, sequence=seq)
         with self._lock:
             self._finish = reason
             if reason is FinishReason.ERRORED or reason is FinishReason.TIMEOUT:

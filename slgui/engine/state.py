@@ -75,6 +75,7 @@ class RunResult:
     message: str = ""
     data: object = None
     duration_s: float = 0.0
+    sequence: object = None           # the sequence that ran (frozen dataclass)
 
     @property
     def ok(self) -> bool:

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..base import DeviceInfo
 from ..capabilities import ProjectorCaps
-from ..errors import DeviceTimeout, ProtocolError
+from ..errors import DeviceStateError, DeviceTimeout, ProtocolError
 from ..projector import Projector, SequenceTrigger
 from .packing import patterns_per_image, unpack_pattern
 from .protocol import (MIN_EXPOSURE_US, REPORT_SIZE, DLPC350Error, decode_header,
@@ -289,6 +289,9 @@ class DLPC350Projector(Projector):
         """Pattern LUT words as stored in the controller (read back through mailbox 2)."""
         with self._lock:
             self._require_open()
+            if self._sequence_running and self.read("PAT_START_STOP")[0] == 2:
+                raise DeviceStateError(f"DLPC350 {self.name!r}: stop the sequence before reading "
+                                       f"its LUT (the mailbox is locked while it runs)")
             self.write("MBOX_CONTROL", b"\x02")
             self.write("MBOX_ADDRESS", b"\x00")
             data = self.read("MBOX_DATA")
