@@ -7,10 +7,10 @@ from slgui.ui.image_stats import auto_levels, roi_stats, saturation_level, satur
 
 def test_roi_stats_and_clipping():
     img = np.arange(100, dtype=np.uint16).reshape(10, 10)
-    s = roi_stats(img, 2, 3, 4, 2, sat_level=35)
+    s = roi_stats(img, 2, 3, 4, 2, sat_level=44)
     patch = img[3:5, 2:6].astype(float)
     assert (s.mean, s.min, s.max) == (patch.mean(), patch.min(), patch.max())
-    assert s.std == pytest.approx(patch.std()) and s.saturated == 0
+    assert s.std == pytest.approx(patch.std()) and s.saturated == 2
     clipped = roi_stats(img, 8, 8, 10, 10, sat_level=99)
     assert (clipped.width, clipped.height, clipped.saturated) == (2, 2, 1)
     assert "mean" in clipped.text()
