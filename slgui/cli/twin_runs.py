@@ -104,6 +104,12 @@ class TwinScanner:
         self.ps = make_preset(self.preset, w, h, **self.preset_kw)
         if self.rig is None:
             self.rig = self.twin.rig
+        if self.options is None:
+            # the micro twin's 10-bit frames come in uint16 containers
+            from ..core.decode import DecodeOptions
+
+            self.options = ReconstructOptions(decode=DecodeOptions(
+                sensor_bits=int(self.twin.sensor.bit_depth)))
 
     def with_compensation(self, phase_lut=None, xyz=None) -> "TwinScanner":
         kw = {}
