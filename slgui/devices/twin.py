@@ -425,6 +425,7 @@ class TwinTrigger(TriggerController):
         self._run_id = 0
         self._thread: threading.Thread | None = None
         self._slock = threading.Lock()
+        self._wake = threading.Event()          # interrupts the wait for the next pulse
 
     def capabilities(self) -> TriggerCaps:
         return TriggerCaps.PULSE_TRAIN | TriggerCaps.ARM | TriggerCaps.STATUS | TriggerCaps.DELAY
@@ -459,8 +460,10 @@ class TwinTrigger(TriggerController):
         with self._slock:
             self._run_id += 1
             t, self._thread = self._thread, None
+            self._wake.set()
         if t is not None and t is not threading.current_thread():
             t.join(timeout=10.0)
+        self._wake.clear()
 
     def _do_stop(self) -> None:
         self._halt()
@@ -477,7 +480,7 @@ class TwinTrigger(TriggerController):
             if period > 0:
                 dt = t0 + n * period - time.monotonic()
                 if dt > 0:
-                    time.sleep(dt)
+                    self._wake.wait(dt)
                 if self._run_id != run_id:
                     return
             self.bench.pulse("proj", n)

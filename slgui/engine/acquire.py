@@ -23,9 +23,10 @@ import numpy as np
 
 from ..devices.camera import TriggerMode
 from ..devices.capabilities import CameraCaps, ProjectorCaps
-from ..devices.errors import DeviceError
+from ..devices.errors import DeviceError, DeviceTimeout
 from ..devices.projector import SequenceTrigger
 from ..devices.sync import SyncPlan, plan_sync
+from .context import Canceled
 from .events import FrameAcquired
 from .noise import average_frames, read_noise_map
 
@@ -117,7 +118,12 @@ class Acquirer:
         """Sync plan at ``exposure_us``: the profile's timing, period stretched if needed."""
         s = self.s.sync
         e = float(exposure_us)
-        illum = min(float(s["illumination_us"]), e) if "illumination_us" in s else e
+        # illumination follows the exposure at the profile's duty ratio (thesis 6.1: 1400 us
+        # of light in a 6250 us exposure), so HDR exposures change the light dose too
+        ratio = 1.0
+        if "illumination_us" in s and s.get("exposure_us"):
+            ratio = min(1.0, float(s["illumination_us"]) / float(s["exposure_us"]))
+        illum = e * ratio
         delay = float(s.get("trigger_delay_us", 0.0))
         readout = float(s.get("readout_us", 0.0))
         overlapped = bool(s.get("overlapped_readout", True))
@@ -205,7 +211,21 @@ class Acquirer:
                        duration_s=time.monotonic() - t0, mode=mode, plan=plan)
 
     def _grab(self):
-        return self.devs.camera.grab(self.s.frame_timeout_s)
+        """Next frame within ``frame_timeout_s``, waiting in 5 ms slices so a cancel lands
+        even while the camera waits for its trigger (the frame in flight is abandoned)."""
+        cam = self.devs.camera
+        t = self.s.frame_timeout_s
+        deadline = time.monotonic() + t
+        while True:
+            left = deadline - time.monotonic()
+            try:
+                return cam.grab(max(min(left, 0.005), 0.001))
+            except DeviceTimeout:
+                if self.ctx.canceled:
+                    raise Canceled() from None
+                if time.monotonic() >= deadline:
+                    raise DeviceTimeout(f"camera {cam.name!r}: no frame within {t:g} s "
+                                        f"({cam.trigger_mode.value} trigger)") from None
 
     def _hardware(self, images, names, averages, plan: SyncPlan, raws, key) -> None:
         cam, pj, trig = self.devs.camera, self.devs.projector, self.devs.trigger
