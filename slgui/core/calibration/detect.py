@@ -93,7 +93,8 @@ def subpix_half_window(spacing_px: float, max_half: int = 11) -> int:
     return int(np.clip(round(0.5 * spacing_px), 2, max_half))
 
 
-def _detect_checker(gray: np.ndarray, board: BoardSpec, max_half: int) -> np.ndarray | None:
+def _detect_checker(gray: np.ndarray, board: BoardSpec, max_half: int,
+                    blur: float = 0.0) -> np.ndarray | None:
     size = board.pattern_size
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
     ok, corners = cv2.findChessboardCorners(gray, size, flags=flags)
@@ -103,7 +104,8 @@ def _detect_checker(gray: np.ndarray, board: BoardSpec, max_half: int) -> np.nda
             return pts.astype(np.float64)
         half = subpix_half_window(_min_spacing(pts.astype(np.float64), size), max_half)
         crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 0.01)
-        pts = cv2.cornerSubPix(gray, pts.reshape(-1, 1, 2), (half, half), (-1, -1), crit)
+        src = gray if blur <= 0 else cv2.GaussianBlur(gray.astype(np.float32), (0, 0), blur)
+        pts = cv2.cornerSubPix(src, pts.reshape(-1, 1, 2), (half, half), (-1, -1), crit)
         return pts.reshape(-1, 2).astype(np.float64)
     ok, corners = cv2.findChessboardCornersSB(
         gray, size, flags=cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_EXHAUSTIVE
@@ -167,12 +169,14 @@ def _detect_charuco(gray: np.ndarray, board: BoardSpec) -> tuple[np.ndarray, np.
 
 
 def detect_board(image: np.ndarray, board: BoardSpec, max_subpix_half: int = 11,
-                 what: str = "image") -> Detection:
+                 what: str = "image", subpix_blur: float = 0.0) -> Detection:
     """Find ``board`` in ``image`` (any dtype) and return sub-pixel feature positions.
 
     Chessboard corners are refined by ``cornerSubPix`` with a half-window of half the
     corner spacing, at most ``max_subpix_half`` px; ``max_subpix_half=0`` keeps
     ``findChessboardCorners``' own refinement (to reproduce tools that skip the step).
+    ``subpix_blur`` > 0 (sigma, px) refines on a Gaussian-smoothed image: less sensitive
+    to aliased or noisy edges (0 = OpenCV's behaviour, which the published results use).
 
     Raises :class:`BoardNotFoundError` (a ``ValueError``) naming ``what`` when the
     board is not found.
@@ -181,7 +185,7 @@ def detect_board(image: np.ndarray, board: BoardSpec, max_subpix_half: int = 11,
     h, w = gray.shape
     ids = None
     if board.kind == "checker":
-        pts = _detect_checker(gray, board, max_subpix_half)
+        pts = _detect_checker(gray, board, max_subpix_half, subpix_blur)
     elif board.kind == "circles":
         pts = _detect_circles(gray, board)
     elif board.kind == "dots":

@@ -52,6 +52,7 @@ class CalibrationOptions:
     loss_scale_px: float = 1.0
     min_projector_points: int = 6            # per pose, to constrain the projector
     subpix_max_half: int = 11                # cornerSubPix half-window cap; 0 = none
+    subpix_blur_px: float = 0.0              # refine corners on a smoothed image (sigma)
     coverage_grid: tuple[int, int] = (8, 6)
     decode_options: object = None            # slgui.core.decode.DecodeOptions
 
@@ -68,7 +69,8 @@ class CalibrationOptions:
         return {"camera_model": self.camera_model.to_dict(),
                 "projector_model": self.projector_model.to_dict(),
                 "corner_method": self.corner_method, "patch_half_size": self.patch_half_size,
-                "board_source": self.board_source, "loss": self.loss,
+                "board_source": self.board_source, "subpix_max_half": self.subpix_max_half,
+                "subpix_blur_px": self.subpix_blur_px, "loss": self.loss,
                 "loss_scale_px": self.loss_scale_px}
 
 
@@ -203,7 +205,8 @@ class CalibrationSession:
 
     def _detect(self, image: np.ndarray, name: str, source: str) -> Detection:
         return detect_board(image, self.board, self.options.subpix_max_half,
-                            what=f"pose {name!r} ({source})")
+                            what=f"pose {name!r} ({source})",
+                            subpix_blur=self.options.subpix_blur_px)
 
     def add_camera_view(self, image: np.ndarray, name: str | None = None) -> PoseRecord:
         """A board view for the camera only (no patterns)."""
