@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from slgui.core.calibration import BoardSpec, CalibrationOptions, CalibrationSession
-from slgui.core.calibration.bundle import rodrigues
 from slgui.core.patterns import graycode_set
 from slgui.io.images import read_grey
 from slgui.io.opencv_yaml import load_opencv_yaml
