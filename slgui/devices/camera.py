@@ -161,6 +161,34 @@ class Camera(Device):
         self._do_set_trigger_mode(mode)
         self._mode = mode
 
+    def pixel_formats(self) -> tuple[str, ...]:
+        """Pixel formats the camera offers (GenICam names, e.g. ``Mono8``, ``Mono12``)."""
+        return (self.pixel_format,)
+
+    @property
+    def pixel_format(self) -> str:
+        return f"Mono{self.bit_depth}"
+
+    @locked
+    def set_pixel_format(self, fmt: str) -> None:
+        """Choose the pixel format (and with it the bit depth), only while stopped."""
+        self._require_open()
+        offered = self.pixel_formats()
+        if fmt not in offered:
+            raise ValueError(f"camera {self.name!r}: pixel format {fmt!r} not offered "
+                             f"(offered: {', '.join(offered)})")
+        if fmt == self.pixel_format:
+            return
+        if CameraCaps.PIXEL_FORMAT not in self.capabilities():
+            raise ValueError(f"camera {self.name!r} has no settable pixel format")
+        if self._acquiring:
+            raise DeviceStateError(f"camera {self.name!r}: stop acquisition before changing "
+                                   f"the pixel format")
+        self._do_set_pixel_format(fmt)
+
+    def _do_set_pixel_format(self, fmt: str) -> None:
+        raise NotImplementedError
+
     @locked
     def set_roi(self, roi: Roi | None) -> None:
         """Restrict the sensor to ``roi`` (``None`` = full sensor), only while stopped."""

@@ -205,6 +205,15 @@ class GenTLCamera(Camera):
     def pixel_format(self) -> str:
         return self._fmt
 
+    def pixel_formats(self) -> tuple[str, ...]:
+        return tuple(f for f in self._symbols("PixelFormat") if f in _MONO_BITS or f in _COLOR) \
+            or (self._fmt,)
+
+    def _do_set_pixel_format(self, fmt: str) -> None:
+        self._set("PixelFormat", fmt)
+        self._fmt = str(self._node("PixelFormat").value)
+        self._shape = (int(self._node("Height").value), int(self._node("Width").value))
+
     def exposure_range_us(self) -> tuple[float, float]:
         n = self._node(self._exposure_node) if self._exposure_node else None
         if n is None:
@@ -406,11 +415,19 @@ class GenTLCamera(Camera):
         except Exception as e:
             raise DeviceError(f"camera {self.name!r}: TriggerSoftware failed: {e}") from None
 
-    def _convert(self, data: np.ndarray, w: int, h: int) -> np.ndarray:
-        if self._fmt in _MONO_BITS:
-            dt = np.uint8 if _MONO_BITS[self._fmt] == 8 else np.uint16
-            return np.array(data.view(dt)[: w * h].reshape(h, w), copy=True)
-        nch, (r, g, b) = _COLOR[self._fmt]
+    def _convert(self, data: np.ndarray, w: int, h: int, fmt: str) -> np.ndarray:
+        """Copy the buffer out as grey, decoding the format the buffer *says* it holds."""
+        if fmt in _MONO_BITS:
+            dt = np.uint8 if _MONO_BITS[fmt] == 8 else np.uint16
+            raw = np.ascontiguousarray(data).view(np.uint8).view(dt)
+            if raw.size < w * h:
+                raise ProtocolError(f"camera {self.name!r}: {fmt} buffer holds {raw.size} "
+                                    f"pixels, expected {w}x{h}")
+            return np.array(raw[: w * h].reshape(h, w), copy=True)
+        if fmt not in _COLOR:
+            raise ProtocolError(f"camera {self.name!r}: delivered pixel format {fmt} is not "
+                                f"supported (use a Mono or RGB/BGR 8-bit format)")
+        nch, (r, g, b) = _COLOR[fmt]
         px = data[: w * h * nch].reshape(h, w, nch).astype(np.float32)
         grey = 0.299 * px[..., r] + 0.587 * px[..., g] + 0.114 * px[..., b]
         return np.clip(np.rint(grey), 0, 255).astype(np.uint8)
@@ -433,14 +450,18 @@ class GenTLCamera(Camera):
                 continue
             with buf:            # exit requeues the buffer
                 comp = buf.payload.components[0]
-                img = self._convert(comp.data, int(comp.width), int(comp.height))
-                meta = {"device_timestamp": buf.timestamp}
+                fmt = str(comp.data_format)
+                img = self._convert(comp.data, int(comp.width), int(comp.height), fmt)
+                meta = {"device_timestamp": buf.timestamp, "pixel_format": fmt}
                 try:
                     meta["device_frame_id"] = int(buf.module.frame_id)
                 except Exception:
                     pass
             self._frame_no += 1
             exp = self._do_get_exposure()
+            if fmt != self._fmt and not getattr(self, "_warned_fmt", False):
+                self._warned_fmt = True
+                self.log.warning("producer delivers %s although PixelFormat is %s", fmt, self._fmt)
             return Frame(image=img, frame_id=self._frame_no, timestamp_s=time.monotonic(),
                          exposure_us=exp, gain=self._do_get_gain(), trigger_mode=self._mode,
-                         bit_depth=self.bit_depth, meta=meta)
+                         bit_depth=_MONO_BITS.get(fmt, 8), meta=meta)

@@ -32,7 +32,7 @@ import numpy as np
 from .base import DeviceInfo
 from .camera import Camera, Frame, TriggerMode
 from .capabilities import AxisCaps, CameraCaps, ProjectorCaps, TriggerCaps
-from .errors import DeviceDisconnected, DeviceTimeout
+from .errors import DeviceDisconnected, DeviceError, DeviceTimeout
 from .projector import Projector, SequenceTrigger
 from .stage import FocusDrive, LinearStage
 from .trigger import TriggerConfig, TriggerController, TriggerState, TriggerStatus
@@ -167,6 +167,7 @@ class TwinCamera(Camera):
         self._run_id = 0
         self._stall_after: int | None = None
         self._gone = False
+        self._run_error: BaseException | None = None   # a free-run render failure
 
     # -- faults --------------------------------------------------------------------------
     def stall_after(self, n: int | None) -> None:
@@ -256,10 +257,13 @@ class TwinCamera(Camera):
         with self._cv:
             while not self._buf:
                 left = deadline - time.monotonic()
-                if left <= 0 or self._gone:
+                if left <= 0 or self._gone or self._run_error is not None:
                     break
                 self._cv.wait(left)
             self._check()
+            if not self._buf and self._run_error is not None:
+                e, self._run_error = self._run_error, None
+                raise DeviceError(f"camera {self.name!r}: free-run rendering failed: {e}") from e
             if not self._buf:
                 raise DeviceTimeout(f"camera {self.name!r}: no frame within {timeout_s:g} s "
                                     f"({self._mode.value} trigger)")
@@ -288,7 +292,13 @@ class TwinCamera(Camera):
     def _free_run(self, run_id: int) -> None:
         nxt = time.monotonic()
         while self._run_id == run_id and not self._gone:
-            self._expose()
+            try:
+                self._expose()
+            except Exception as e:           # surfaced by the next grab()
+                self._run_error = e
+                with self._cv:
+                    self._cv.notify_all()
+                return
             period = max(self.frame_period_s, self._exposure * 1e-6 if self.frame_period_s else 0)
             nxt += period
             dt = nxt - time.monotonic()

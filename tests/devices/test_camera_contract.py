@@ -86,3 +86,12 @@ def test_exposure_where_settable(camera):
 def test_bad_trigger_mode_name(camera):
     with pytest.raises(ValueError, match="unknown trigger mode"):
         camera.set_trigger_mode("sometimes")
+
+
+def test_pixel_format_and_roi_follow_the_capabilities(camera):
+    assert camera.pixel_format in camera.pixel_formats()
+    camera.set_pixel_format(camera.pixel_format)          # the current one is always fine
+    from slgui.devices.camera import Roi
+    if CameraCaps.ROI not in camera.capabilities():
+        with pytest.raises(ValueError, match="no settable ROI"):
+            camera.set_roi(Roi(0, 0, 8, 8))

@@ -177,3 +177,54 @@ def test_incomplete_buffers_are_skipped_until_a_complete_one(tlsimu_cti):
         cam._ia.try_fetch = flaky
         f = cam.grab(2.0)
         assert f.image.shape == cam.sensor_shape and cam.incomplete == 3
+
+
+def test_pixel_format_is_set_and_frames_decode_what_the_buffer_holds(tlsimu_cti):
+    with GenTLCamera([tlsimu_cti], serial="SN_InterfaceA_0") as cam:
+        assert {"Mono8", "Mono16"} <= set(cam.pixel_formats())
+        cam.set_pixel_format("Mono16")
+        assert cam._node("PixelFormat").value == "Mono16" and cam.bit_depth == 16
+        f = cam.snap(2.0)
+        # TLSimu keeps streaming Mono8 whatever the node says: decode by the buffer's format
+        assert f.meta["pixel_format"] == "Mono8" and f.image.dtype == np.uint8 and f.bit_depth == 8
+        with pytest.raises(ValueError, match="not offered"):
+            cam.set_pixel_format("Mono42")
+        cam.start()
+        with pytest.raises(DeviceStateError, match="stop acquisition"):
+            cam.set_pixel_format("Mono8")
+
+
+def test_roi_writes_offsets_and_size_in_a_safe_order():
+    from slgui.devices.camera import Roi
+
+    cam = GenTLCamera.__new__(GenTLCamera)
+    writes, values = [], {"Width": 512, "Height": 512, "OffsetX": 0, "OffsetY": 0}
+
+    class Node:
+        def __init__(self, name):
+            self.name = name
+
+        def get_access_mode(self):
+            return 4
+
+        @property
+        def value(self):
+            return values[self.name]
+
+        @value.setter
+        def value(self, v):
+            writes.append((self.name, v))
+            values[self.name] = v
+
+    class NM:
+        def has_node(self, n):
+            return n in values
+
+        def get_node(self, n):
+            return Node(n)
+
+    cam._nm, cam.name = NM(), "stub"
+    cam._do_set_roi(Roi(32, 16, 128, 64))
+    assert writes == [("OffsetX", 0), ("OffsetY", 0), ("Width", 128), ("Height", 64),
+                      ("OffsetX", 32), ("OffsetY", 16)]
+    assert cam._shape == (64, 128)

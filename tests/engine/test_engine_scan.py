@@ -125,3 +125,39 @@ def test_emulated_hardware_drivers_scan_equals_the_direct_scan(engine):
         assert np.array_equal(res.data.frames[n], frames[n]), n
     assert np.array_equal(res.data.result.points, ref.points, equal_nan=True)
     assert engine.devices.projector.fake.led_enable == 0          # blanked afterwards
+
+
+def test_without_a_trigger_controller_auto_falls_back_to_software_timing(engine, ps):
+    engine.connect(profile(trigger=None)).result(60)
+    assert engine.status().sync_mode == "software"
+    res = engine.run(ScanSequence(patterns=ps)).result(60)
+    assert res.ok and res.data.mode == "software"
+    frames, ref, _ = direct_frames(ps)
+    assert np.array_equal(res.data.result.points, ref.points, equal_nan=True)
+
+
+def test_hdmi_presenter_projector_path_equals_the_direct_scan(engine, ps):
+    """The HDMI projector device (Qt-free) with a presenter that 'displays' into the twin
+    from another thread and confirms: the engine waits for each confirmation."""
+    import threading
+
+    engine.connect(profile(projector={"driver": "hdmi", "resolution": [256, 192]})).result(60)
+    pj, bench = engine.devices.projector, engine.bench
+    presented = []
+
+    def presenter(req):
+        def gui_thread():
+            bench.project(req.image)
+            presented.append(req.seq)
+            pj.confirm(req.seq)
+        threading.Thread(target=gui_thread, daemon=True).start()
+
+    pj.attach_presenter(presenter)
+    res = engine.run(ScanSequence(patterns=ps)).result(60)
+    assert res.ok, res.message
+    assert res.data.mode == "software"                  # no sequencer on an HDMI projector
+    assert len(presented) == len(ps.frames) + 1         # every pattern, then the final blank
+    frames, ref, _ = direct_frames(ps)
+    for n in ps.names:
+        assert np.array_equal(res.data.frames[n], frames[n]), n
+    assert bench.projected is None
