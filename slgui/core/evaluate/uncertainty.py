@@ -133,7 +133,9 @@ def noise_from_residuals(frames, shifts) -> tuple[np.ndarray, np.ndarray]:
     """Per-pixel intensity noise (DN) and mean from an N-step set's fit residuals (N >= 4).
 
     The least-squares sinusoid ``A + B cos(phi + d_k)`` leaves ``N - 3`` degrees of
-    freedom: ``sigma^2 = RSS / (N - 3)``.
+    freedom: ``sigma^2 = RSS / (N - 3)``. Harmonics of a non-linear projector response
+    also leave residuals, so estimate the noise with a linearised projector (intensity
+    LUT) or a linear test pattern.
     """
     d = np.asarray(shifts, np.float64)
     if d.size < 4 or len(frames) != d.size:
