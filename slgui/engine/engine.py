@@ -69,6 +69,7 @@ class Engine:
         self._devs = None
         self._profile = None
         self._settings = AcqSettings()
+        self._settings_averages = 1
         self._run_id = 0
         self._run_pending = False
         self._sequence: str | None = None
@@ -135,6 +136,7 @@ class Engine:
             raise ValueError(f"not a sequence: {type(sequence).__name__}")
         with self._lock:
             self._require_connected()
+            sequence = self._resolve(sequence)
             if self._state.busy or self._run_pending:
                 raise EngineBusy(f"engine is {self._state.value}: one run at a time")
             check_requirements(sequence, self._devs, self)
@@ -312,6 +314,20 @@ class Engine:
             hit = self._render_cache[key] = (ps, render_all(ps))
         return hit[1]
 
+    def _resolve(self, seq):
+        """Fill profile defaults into a sequence (scan ``averages``)."""
+        import dataclasses
+
+        from .sequences import ScanSequence
+
+        n = int(self._settings_averages)
+        if isinstance(seq, ScanSequence):
+            return seq.resolved(n)
+        inner = getattr(seq, "scan", None)
+        if isinstance(inner, ScanSequence) and inner.averages is None:
+            return dataclasses.replace(seq, scan=inner.resolved(n))
+        return seq
+
     # -- worker ----------------------------------------------------------------------------
     def _worker(self) -> None:
         next_preview = time.monotonic()
@@ -371,6 +387,10 @@ class Engine:
             self._devs = devs
             self._profile = profile
             self._settings = AcqSettings.from_profile(profile)
+            self._settings_averages = int(profile.acq("averages", 1))
+            ring = profile.acq("ring_frames")
+            if ring and int(ring) != self.ring.capacity:
+                self.ring = FrameRing(int(ring))
             self._last_error = None
             self._render_cache.clear()
             try:

@@ -85,6 +85,7 @@ def run_scan(engine, ctx, acq, seq: ScanSequence, scan_index: int = 0, keep_fram
     from ..core.decode import DecodeOptions
     from ..core.pipeline import ReconstructOptions, reconstruct
 
+    seq = seq.resolved(engine._settings_averages)
     ps = seq.patterns
     devs = engine.devices
     images = engine._rendered(ps)

@@ -17,7 +17,7 @@ FlatFieldCapture    uniform light on a uniform target -> per-pixel gain (5.3.2)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -67,7 +67,8 @@ class Sequence:
 class ScanSequence(Sequence):
     patterns: PatternSet | None = None
     exposure_us: float | None = None        # None: the profile's [sync].exposure_us
-    averages: int = 1                        # frames averaged per pattern (shot noise)
+    averages: int | None = None              # frames averaged per pattern (shot noise);
+                                             # None: the profile's [acquisition].averages
     hdr_exposures_us: tuple[float, ...] = ()  # several exposures fused (overrides exposure_us)
     reconstruct: bool = True
     dark_correction: bool = True             # when the engine has a dark table
@@ -81,14 +82,14 @@ class ScanSequence(Sequence):
         super().__post_init__()
         if not isinstance(self.patterns, PatternSet):
             raise ValueError("ScanSequence needs patterns=PatternSet")
-        if int(self.averages) != self.averages or self.averages < 1:
+        if self.averages is not None and (int(self.averages) != self.averages or self.averages < 1):
             raise ValueError(f"averages must be an integer >= 1, got {self.averages!r}")
         _pos("exposure_us", self.exposure_us, allow_none=True)
         object.__setattr__(self, "hdr_exposures_us",
                            tuple(_pos("hdr exposure", e) for e in self.hdr_exposures_us))
         if self.sync not in SYNC_MODES:
             raise ValueError(f"sync must be one of {SYNC_MODES}, got {self.sync!r}")
-        if self.read_noise_mask and self.averages < 2:
+        if self.read_noise_mask and self.averages is not None and self.averages < 2:
             raise ValueError("read_noise_mask needs averages >= 2 (thesis: ten frames)")
 
     @property
@@ -96,7 +97,15 @@ class ScanSequence(Sequence):
         return self.hdr_exposures_us or (self.exposure_us,)
 
     def frame_count(self) -> int:
-        return len(self.patterns.frames) * self.averages * len(self.exposures)
+        return len(self.patterns.frames) * (self.averages or 1) * len(self.exposures)
+
+    def resolved(self, default_averages: int = 1) -> "ScanSequence":
+        """This scan with ``averages`` filled in (the engine does it from the profile)."""
+        if self.averages is not None:
+            return self
+        if self.read_noise_mask and default_averages < 2:
+            raise ValueError("read_noise_mask needs averages >= 2 (thesis: ten frames)")
+        return replace(self, averages=int(default_averages))
 
 
 @dataclass(frozen=True)

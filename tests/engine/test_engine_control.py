@@ -144,3 +144,11 @@ def test_buffers_and_bus_units():
     assert len(seen) == 1
     with pytest.raises(ValueError):
         bus.subscribe("not callable")
+
+
+def test_profile_acquisition_defaults_apply(engine, ps):
+    engine.connect(profile(acquisition={"averages": 3, "ring_frames": 7})).result(60)
+    res = engine.run(ScanSequence(patterns=ps)).result(60)
+    assert res.ok and res.data.averages == 3 and res.sequence.averages == 3
+    assert engine.ring.capacity == 7
+    assert engine.run(ScanSequence(patterns=ps, averages=1)).result(60).data.averages == 1

@@ -133,7 +133,9 @@ def test_invalid_sequences():
     with pytest.raises(ValueError, match="at least two positions"):
         FocusStack(positions=(0.0,))
     with pytest.raises(ValueError, match="read_noise_mask needs averages"):
-        ScanSequence(patterns=ps, read_noise_mask=True)
+        ScanSequence(patterns=ps, read_noise_mask=True, averages=1)
+    with pytest.raises(ValueError, match="read_noise_mask needs averages"):
+        ScanSequence(patterns=ps, read_noise_mask=True).resolved(1)   # profile default of 1
     with pytest.raises(ValueError, match="needs patterns"):
         ScanSequence()
     with pytest.raises(ValueError, match="sync must be"):
