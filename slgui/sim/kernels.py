@@ -1,0 +1,106 @@
+"""Per-frame hot loop of the renderer (numba): pixel integration of the projected pattern.
+
+For every camera pixel ``i`` and each of its ``S`` sub-samples ``s``::
+
+    out[i] = (1 / S) * sum_s  w[i, s] * P(u[i, s] + du, v[i, s] + dv)
+
+where ``P`` is the projector's emitted-light image (optionally a stack of blur levels
+blended per sub-sample for depth-dependent projector defocus), ``(u, v)`` the exact
+projector coordinates of the sub-sample's surface point and ``w`` its radiometric weight
+(albedo, incidence, fall-off, specular lobe; 0 where shadowed). Sampling is bilinear
+between DLP pixel centres (a box pixel seen through a ~1 px blur) or nearest with a
+mirror fill factor (hard DLP pixels with dark gaps); outside the DMD the light is 0.
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from numba import njit, prange
+
+__all__ = ["integrate", "KERNEL_LOCK"]
+
+KERNEL_LOCK = threading.Lock()
+
+
+@njit(cache=True, inline="always")
+def _bilinear(P, lvl, u, v):
+    Hp = P.shape[1]
+    Wp = P.shape[2]
+    if u < -0.5 or v < -0.5 or u > Wp - 0.5 or v > Hp - 0.5:
+        return 0.0
+    uc = min(max(u, 0.0), Wp - 1.0)
+    vc = min(max(v, 0.0), Hp - 1.0)
+    x0 = int(np.floor(uc))
+    y0 = int(np.floor(vc))
+    x1 = min(x0 + 1, Wp - 1)
+    y1 = min(y0 + 1, Hp - 1)
+    fx = uc - x0
+    fy = vc - y0
+    a = P[lvl, y0, x0] * (1.0 - fx) + P[lvl, y0, x1] * fx
+    b = P[lvl, y1, x0] * (1.0 - fx) + P[lvl, y1, x1] * fx
+    return a * (1.0 - fy) + b * fy
+
+
+@njit(cache=True, inline="always")
+def _nearest(P, lvl, u, v, fill):
+    Hp = P.shape[1]
+    Wp = P.shape[2]
+    x = int(np.floor(u + 0.5))
+    y = int(np.floor(v + 0.5))
+    if x < 0 or y < 0 or x >= Wp or y >= Hp:
+        return 0.0
+    if fill < 1.0:
+        h = 0.5 * fill
+        if abs(u - x) > h or abs(v - y) > h:
+            return 0.0
+    return P[lvl, y, x]
+
+
+@njit(parallel=True, cache=True)
+def _integrate(P, lvl, frac, su, sv, sw, du, dv, mode, fill, out):
+    n, S = su.shape
+    L = P.shape[0]
+    inv_s = 1.0 / S
+    for i in prange(n):
+        acc = 0.0
+        for s in range(S):
+            w = sw[i, s]
+            if w == 0.0:
+                continue
+            u = su[i, s] + du
+            v = sv[i, s] + dv
+            if L == 1:
+                if mode == 0:
+                    val = _bilinear(P, 0, u, v)
+                else:
+                    val = _nearest(P, 0, u, v, fill)
+            else:
+                l0 = lvl[i, s]
+                f = frac[i, s]
+                if mode == 0:
+                    val = (1.0 - f) * _bilinear(P, l0, u, v) + f * _bilinear(P, l0 + 1, u, v)
+                else:
+                    val = (1.0 - f) * _nearest(P, l0, u, v, fill) + f * _nearest(P, l0 + 1, u, v, fill)
+            acc += w * val
+        out[i] = acc * inv_s
+
+
+def integrate(P: np.ndarray, su, sv, sw, du: float = 0.0, dv: float = 0.0,
+              lvl: np.ndarray | None = None, frac: np.ndarray | None = None,
+              nearest: bool = False, fill: float = 1.0) -> np.ndarray:
+    """Integrated irradiance per pixel, ``(N,)`` float32; ``P`` is ``(L, Hp, Wp)`` float32."""
+    P = np.ascontiguousarray(P, dtype=np.float32)
+    if P.ndim == 2:
+        P = P[None]
+    n, S = su.shape
+    if lvl is None or P.shape[0] == 1:
+        lvl = np.zeros((1, 1), np.int16)
+        frac = np.zeros((1, 1), np.float32)
+        if P.shape[0] != 1:
+            raise ValueError("a blur-level stack needs per-sample level indices")
+    out = np.empty(n, np.float32)
+    with KERNEL_LOCK:
+        _integrate(P, lvl, frac, su, sv, sw, np.float32(du), np.float32(dv),
+                   1 if nearest else 0, np.float32(fill), out)
+    return out
