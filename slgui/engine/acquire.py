@@ -187,6 +187,8 @@ class Acquirer:
         if len(images) != len(names) or not images:
             raise ValueError("capture needs one name per image")
         t0 = time.monotonic()
+        if self.devs.bench is not None:
+            self.devs.bench.view()      # twin: build the geometry now, not in the first frame
         plan = self.apply_exposure(exposure_us)
         raws: dict[str, list[np.ndarray]] = {n: [] for n in names}
         if mode == "hardware":

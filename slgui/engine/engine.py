@@ -517,7 +517,8 @@ class Engine:
                 reason, msg = FinishReason.TIMEOUT, f"{seq.kind} exceeded its {seq.timeout_s:g} s limit"
             except Exception as e:
                 reason, msg = FinishReason.ERRORED, str(e) or type(e).__name__
-                log.warning("%s run %d errored: %s", seq.kind, run_id, msg, exc_info=True)
+                log.warning("%s run %d errored: %s", seq.kind, run_id, msg)
+                log.debug("traceback of run %d", run_id, exc_info=True)
             finally:
                 errors = self._safe_stop()
             if errors:
