@@ -276,14 +276,18 @@ def _lattice_basis(P: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     m2 = d1 > np.deg2rad(35)
     if m1.sum() < 1 or m2.sum() < 1:
         raise DotNotFoundError("dots do not form a 2-D lattice (need at least 2 rows and 2 columns)")
-    e1 = np.median(v[m1], axis=0)
+    def signed(vs, a):
+        u = np.array([np.cos(a), np.sin(a)])
+        return np.where((vs @ u)[:, None] < 0, -vs, vs)
+
+    e1 = np.median(signed(v[m1], a1), axis=0)
     v2 = v[m2]
     # second direction: its own mode
     ang2 = ang[m2]
     dist2 = np.abs(((ang2[None, :] - grid[:, None]) + np.pi / 2) % np.pi - np.pi / 2)
     a2 = grid[np.argmax((dist2 < np.deg2rad(8)).sum(axis=1))]
     m2b = np.abs(((ang2 - a2) + np.pi / 2) % np.pi - np.pi / 2) < np.deg2rad(15)
-    e2 = np.median(v2[m2b], axis=0)
+    e2 = np.median(signed(v2[m2b], a2), axis=0)
     # orient: ex closest to +u, ey closest to +v (right-handed in image coords)
     if abs(e1[0]) / np.linalg.norm(e1) < abs(e2[0]) / np.linalg.norm(e2):
         e1, e2 = e2, e1

@@ -14,13 +14,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..calibration.dotgrid import (EDMUND_DIAMETER_MM, EDMUND_PITCH_MM, DotNotFoundError,
+                                   detect_dot_grid)
 from ..rig import Rig
 from .dlt import dlt_projection, microscope_from_projection, stage_axis_from_projections
 from .model import MicroscopeModel
-from .reference import ReferenceTable
+from .measure import fuse_and_decode
+from .reference import ReferenceTable, build_reference_table, projector_points
 from .refine import JointResult, refine_joint
 
-__all__ = ["DeviceSpec", "MicroCalibration", "calibrate_micro", "microscope_from_rig"]
+__all__ = ["DeviceSpec", "MicroCalibration", "calibrate_micro", "microscope_from_rig",
+           "ReferenceVolume", "collect_reference"]
 
 
 @dataclass(frozen=True)
@@ -128,3 +132,45 @@ def microscope_from_rig(rig: Rig) -> tuple[MicroscopeModel, MicroscopeModel]:
         raise ValueError("rig file holds no microscope model (key 'microscope')")
     return (MicroscopeModel.from_dict(m["camera"], "microscope camera"),
             MicroscopeModel.from_dict(m["projector"], "microscope projector"))
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceVolume:
+    """The reference table plus what it was built from (per plane)."""
+
+    table: ReferenceTable
+    detections: tuple
+    projector_points: tuple
+    stages: np.ndarray
+
+
+def collect_reference(source, ps, stages, offsets, pitch: float = EDMUND_PITCH_MM,
+                      diameter: float | None = EDMUND_DIAMETER_MM, max_dots: int | None = None,
+                      options=None, align: bool = False, window: int = 9,
+                      progress=None) -> ReferenceVolume:
+    """Thesis 6.2: at every stage position capture the focus stack of ``ps`` (which must
+    decode both projector axes), fuse with a shared selection, find the dots in the fused
+    texture and map them to the projector; build the reference table."""
+    if ps.find("white") is None:
+        raise ValueError("the calibration pattern set needs a white frame (dot texture)")
+    chans = {c.name for c in ps.channels}
+    if not {"u", "v"} <= chans:
+        raise ValueError("the calibration pattern set must code both projector axes (u and v), "
+                         "e.g. preset 'multifreq-xy' or 'thesis-xy'")
+    stages = np.asarray(stages, np.float64).ravel()
+    dets, pps = [], []
+    for k, z in enumerate(stages):
+        stack = source.capture_stack(ps, float(z), offsets)
+        scan = fuse_and_decode(stack, ps, options, align=align, window=window)
+        try:
+            det = detect_dot_grid(scan.texture, pitch=pitch, diameter=diameter)
+        except DotNotFoundError as e:
+            raise DotNotFoundError(f"stage position {z:.4f} mm: {e}") from None
+        pp = projector_points(det, scan.corr.u, scan.corr.v, scan.corr.valid)
+        dets.append(det)
+        pps.append(pp)
+        if progress is not None:
+            progress(k, len(stages), det)
+    table = build_reference_table(dets, stages, pps, max_dots=max_dots)
+    return ReferenceVolume(table=table, detections=tuple(dets), projector_points=tuple(pps),
+                           stages=stages)

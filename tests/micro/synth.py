@@ -1,0 +1,57 @@
+"""Synthetic images for the micro tests, drawn directly (no twin): dot grids under a
+homography with exact ground truth, and focus stacks of a textured, sloped surface."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+
+def perspective_homography(f_px: float, R: np.ndarray, t: np.ndarray, c: tuple[float, float]):
+    """Board (x, y mm, z=0) -> image homography of a pinhole camera ``K [r1 r2 t]``."""
+    K = np.array([[f_px, 0, c[0]], [0, f_px, c[1]], [0, 0, 1.0]])
+    return K @ np.c_[R[:, 0], R[:, 1], t]
+
+
+def rot(ax_deg: float, ay_deg: float, az_deg: float = 0.0) -> np.ndarray:
+    R, _ = cv2.Rodrigues(np.deg2rad([ax_deg, 0, 0]))
+    R2, _ = cv2.Rodrigues(np.deg2rad([0, ay_deg, 0]))
+    R3, _ = cv2.Rodrigues(np.deg2rad([0, 0, az_deg]))
+    return R3 @ R2 @ R
+
+
+def render_dot_grid(H: np.ndarray, shape: tuple[int, int], pitch: float, diameter: float,
+                    ss: int = 6, dark: float = 0.15, light: float = 0.85, blur: float = 0.0,
+                    noise: float = 0.0, missing=(), rng=None) -> np.ndarray:
+    """Anti-aliased image of dots of ``diameter`` at ``(j p, i p)`` seen through ``H``
+    (board mm -> pixel). ``missing``: (j, i) dots left out. Returns float32 in [0, 1]."""
+    h, w = shape
+    Hi = np.linalg.inv(H)
+    acc = np.zeros(shape, np.float64)
+    off = (np.arange(ss) + 0.5) / ss - 0.5
+    v, u = np.mgrid[0:h, 0:w].astype(np.float64)
+    r2 = (diameter / 2.0) ** 2
+    miss = {tuple(m) for m in missing}
+    for oy in off:
+        for ox in off:
+            q = Hi @ np.stack([(u + ox).ravel(), (v + oy).ravel(), np.ones(h * w)])
+            x, y = q[0] / q[2], q[1] / q[2]
+            j, i = np.rint(x / pitch), np.rint(y / pitch)
+            inside = (x - j * pitch) ** 2 + (y - i * pitch) ** 2 < r2
+            if miss:
+                for (mj, mi) in miss:
+                    inside &= ~((j == mj) & (i == mi))
+            acc += inside.reshape(shape)
+    frac = acc / (ss * ss)
+    img = light + (dark - light) * frac
+    if blur > 0:
+        img = cv2.GaussianBlur(img, (0, 0), blur)
+    if noise > 0:
+        rng = np.random.default_rng(0) if rng is None else rng
+        img = img + rng.normal(0, noise, img.shape)
+    return img.astype(np.float32)
+
+
+def true_centres(H: np.ndarray, indices: np.ndarray, pitch: float) -> np.ndarray:
+    xy = np.c_[indices.astype(np.float64) * pitch, np.ones(len(indices))]
+    p = xy @ H.T
+    return p[:, :2] / p[:, 2:3]
