@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RoiStats", "roi_stats", "saturation_level", "saturation_overlay", "auto_levels"]
+__all__ = ["RoiStats", "roi_stats", "saturation_level", "saturation_mask", "auto_levels"]
 
 
 @dataclass(frozen=True)
@@ -60,12 +60,10 @@ def roi_stats(img, x: int, y: int, width: int, height: int, sat_level: float) ->
                     float(p.max()), int(np.count_nonzero(p >= sat_level)))
 
 
-def saturation_overlay(img, sat_level: float, color=(255, 0, 200, 200)) -> np.ndarray:
-    """RGBA ``(H, W, 4)`` uint8: ``color`` where the image is saturated, transparent elsewhere."""
-    a = _grey(img)
-    out = np.zeros(a.shape + (4,), np.uint8)
-    out[a >= sat_level] = color
-    return out
+def saturation_mask(img, sat_level: float) -> np.ndarray:
+    """``uint8`` map: 1 where the image is at or above ``sat_level``, else 0 (the preview
+    draws it through a two-entry colour table: transparent / saturation colour)."""
+    return (_grey(img) >= sat_level).view(np.uint8)
 
 
 def auto_levels(img, low_pct: float = 0.5, high_pct: float = 99.5) -> tuple[float, float]:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from slgui.ui.image_stats import auto_levels, roi_stats, saturation_level, saturation_overlay
+from slgui.ui.image_stats import auto_levels, roi_stats, saturation_level, saturation_mask
 
 
 def test_roi_stats_and_clipping():
@@ -18,14 +18,14 @@ def test_roi_stats_and_clipping():
         roi_stats(img, 20, 20, 5, 5, sat_level=1)
 
 
-def test_saturation_overlay_marks_only_saturated_pixels():
+def test_saturation_mask_marks_only_saturated_pixels():
     img = np.zeros((4, 5), np.uint8)
     img[1, 2] = 255
     lvl = saturation_level(8)
     assert lvl == 255
-    ov = saturation_overlay(img, lvl, color=(255, 0, 0, 128))
-    assert ov.shape == (4, 5, 4) and ov[1, 2].tolist() == [255, 0, 0, 128]
-    assert ov[..., 3].sum() == 128
+    m = saturation_mask(img, lvl)
+    assert m.dtype == np.uint8 and m.shape == (4, 5)
+    assert m[1, 2] == 1 and m.sum() == 1
     assert saturation_level(12, 0.98) == pytest.approx(0.98 * 4095)
     with pytest.raises(ValueError):
         saturation_level(0)
