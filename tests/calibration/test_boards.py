@@ -102,3 +102,14 @@ def test_to_gray8_accepts_colour_16bit_and_float():
     assert to_gray8(g.astype(np.float32) / 255).max() == 255
     with pytest.raises(ValueError, match="2D"):
         to_gray8(np.zeros(5))
+
+
+def test_dot_grid_uses_the_micro_dot_detector():
+    from slgui.core.calibration.dotgrid import find_dot_grid
+
+    board = BoardSpec.parse("dots:7x5:10")
+    img = cv2.GaussianBlur(_board_image(board), (0, 0), 0.8)
+    det = detect_board(img, board)
+    ref = find_dot_grid(img, board.pattern_size, board.pitch)
+    assert ref is not None and np.array_equal(det.points, np.asarray(ref, float))
+    assert np.abs(det.points - (board.object_points()[:, :2] * 4.0 + 80)).max() < 0.01

@@ -112,8 +112,13 @@ def bundle_adjust(camera: Lens, projector: Lens, R: np.ndarray, T: np.ndarray,
                   camera_model: LensModel = LensModel(),
                   projector_model: LensModel = LensModel(),
                   loss: str = "soft_l1", f_scale: float = 1.0,
-                  fix_camera: bool = False, max_nfev: int | None = None) -> BundleResult:
-    """Refine everything jointly from an initial rig and board poses (see module doc)."""
+                  fix_camera: bool = False, max_nfev: int | None = None,
+                  sparse: bool = True) -> BundleResult:
+    """Refine everything jointly from an initial rig and board poses (see module doc).
+
+    ``sparse=False`` drops the Jacobian sparsity (dense finite differences, exact
+    trust-region solver): the same solution, slower; kept as the benchmark's baseline.
+    """
     if loss not in LOSSES:
         raise ValueError(f"unknown robust loss {loss!r}; choose from {', '.join(LOSSES)}")
     if not f_scale > 0:
@@ -174,12 +179,16 @@ def bundle_adjust(camera: Lens, projector: Lens, R: np.ndarray, T: np.ndarray,
     if S.shape[0] < S.shape[1]:
         raise ValueError(f"bundle adjustment: {S.shape[0]} residuals for {S.shape[1]} unknowns")
 
-    res = least_squares(fun, x0[free], jac_sparsity=S, method="trf", loss=loss,
-                        f_scale=f_scale, x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10,
-                        tr_solver="lsmr", max_nfev=max_nfev,
-                        # LSMR to near machine precision: inexact steps otherwise cost
-                        # thousands of iterations on this badly scaled problem
-                        tr_options={"atol": 1e-14, "btol": 1e-14, "maxiter": 4 * x0.size})
+    common = dict(method="trf", loss=loss, f_scale=f_scale, x_scale="jac", xtol=1e-12,
+                  ftol=1e-12, gtol=1e-10, max_nfev=max_nfev)
+    if sparse:
+        # LSMR to near machine precision: inexact steps otherwise cost thousands of
+        # iterations on this badly scaled problem
+        res = least_squares(fun, x0[free], jac_sparsity=S, tr_solver="lsmr",
+                            tr_options={"atol": 1e-14, "btol": 1e-14, "maxiter": 4 * x0.size},
+                            **common)
+    else:
+        res = least_squares(fun, x0[free], tr_solver="exact", **common)
     xf = full(res.x)
     rc, rp = residuals(xf)
     cam = camera_model.unpack(xf[oc:oc + nc], camera)
