@@ -198,3 +198,26 @@ def test_no_thread_leak_over_many_short_scans(connected):
     for _ in range(40):
         assert connected.run(ScanSequence(patterns=small)).result(60).ok
     assert threading.active_count() <= base
+
+
+def test_slow_twin_geometry_is_built_before_the_frame_timeout_runs(engine, ps):
+    """A full-size twin needs seconds for its first view; that must not eat frame timeouts."""
+    from slgui.devices.twin import TwinBench
+    from slgui.sim import TwinRig, scenes
+
+    class SlowTwin:
+        def __init__(self, twin):
+            self._t, self.rig, self.sensor = twin, twin.rig, twin.sensor
+
+        def view(self, scene, stage_z=0.0):
+            time.sleep(0.6)
+            return self._t.view(scene, stage_z=stage_z)
+
+        def capture(self, *a, **kw):
+            return self._t.capture(*a, **kw)
+
+    tw = TwinRig.macro(camera=(160, 120), projector=(256, 192), seed=5)
+    bench = TwinBench(SlowTwin(tw), scene=scenes.make("plane"))
+    engine.connect(profile(acquisition={"frame_timeout_s": 0.3}), bench=bench).result(60)
+    res = engine.run(ScanSequence(patterns=ps)).result(60)
+    assert res.ok, res.message
