@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from ..core.patterns import PatternSet, render_all
+from ..core.patterns import PatternSet, render_all, render_frame
 from ..devices.camera import Frame, TriggerMode
 from ..devices.capabilities import CameraCaps
 from .acquire import Acquirer, AcqSettings, choose_mode
@@ -188,8 +188,7 @@ class Engine:
             im, timeout_s=self._settings.present_timeout_s), np.asarray(image))
 
     def show_pattern(self, ps: PatternSet, name: str) -> cf.Future:
-        img = render_all(ps)[ps.index_of(name)]
-        return self.show(img)
+        return self.show(render_frame(ps, name))
 
     def blank(self) -> cf.Future:
         return self._idle_cmd(lambda: self._devs.projector.blank())

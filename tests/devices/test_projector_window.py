@@ -98,3 +98,43 @@ def test_to_qimage_dtypes():
         to_qimage(np.zeros((3, 4, 3), np.uint8))
     with pytest.raises(ValueError, match="uint8/uint16"):
         to_qimage(np.zeros((3, 4), np.float32))
+
+
+_DPI_SCRIPT = r"""
+import sys, numpy as np
+from PySide6.QtWidgets import QApplication
+from PySide6.QtGui import QImage
+from slgui.ui.projector_window import ProjectorWindow
+from slgui.devices.presenter import PresentRequest
+app = QApplication(sys.argv)
+win = ProjectorWindow(screen=0)
+win.show_on_screen()
+for _ in range(20):
+    app.processEvents()
+w, h = win.device_size()
+img = np.random.default_rng(0).integers(0, 256, (h, w), dtype=np.uint8)
+got = []
+win.confirm = got.append
+win.request(PresentRequest(1, img, w, h))
+for _ in range(200):
+    app.processEvents()
+    if got:
+        break
+shot = win.grab().toImage().convertToFormat(QImage.Format.Format_Grayscale8)
+a = np.frombuffer(shot.constBits(), np.uint8, count=shot.bytesPerLine() * shot.height())
+a = a.reshape(shot.height(), shot.bytesPerLine())[:, :shot.width()]
+ok = bool(got) and a.shape == img.shape and np.array_equal(a, img) and w > win.width()
+print("OK" if ok else f"FAIL dpr={win.devicePixelRatioF()} dev={w}x{h} shot={a.shape} got={got}")
+"""
+
+
+@pytest.mark.parametrize("scale", ["2", "1.5"])
+def test_one_to_one_device_pixels_under_dpi_scaling(scale):
+    """With Qt scaling the screen (QT_SCALE_FACTOR), patterns still map 1:1 to device pixels."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "QT_QPA_PLATFORM": "offscreen", "QT_SCALE_FACTOR": scale}
+    r = subprocess.run([sys.executable, "-c", _DPI_SCRIPT], env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert r.stdout.strip().endswith("OK"), r.stdout + r.stderr

@@ -161,3 +161,19 @@ def test_hdmi_presenter_projector_path_equals_the_direct_scan(engine, ps):
     for n in ps.names:
         assert np.array_equal(res.data.frames[n], frames[n]), n
     assert bench.projected is None
+
+
+def test_camera_with_only_a_trigger_line_is_stepped_by_single_pulses(connected, ps):
+    """Software-stepped acquisition for a camera without software trigger: one hardware
+    pulse from the trigger controller per frame, after each presented pattern."""
+    from slgui.devices.capabilities import CameraCaps
+
+    cam = connected.devices.camera
+    caps = cam.capabilities() & ~CameraCaps.SOFTWARE_TRIGGER
+    cam.capabilities = lambda: caps
+    before = connected.bench.pulses
+    res = connected.run(ScanSequence(patterns=ps, sync="software")).result(60)
+    assert res.ok, res.message
+    assert connected.bench.pulses - before == len(ps.frames)
+    frames, ref, _ = direct_frames(ps)
+    assert np.array_equal(res.data.result.points, ref.points, equal_nan=True)
