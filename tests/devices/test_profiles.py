@@ -1,14 +1,13 @@
 """Rig profiles (TOML) and the resource locator (source tree, wheel, PyInstaller bundle)."""
 import shutil
 import sys
-import tomllib
 from pathlib import Path
 
 import pytest
 
 from slgui.devices.registry import build_devices, check_profile
 from slgui.io import resources
-from slgui.io.profiles import PROFILE_VERSION, load_profile, parse_profile
+from slgui.io.profiles import PROFILE_VERSION, load_profile, parse_profile, tomllib
 from slgui.io.resources import list_profiles, profile_path, resource_path, resources_root
 
 BUNDLED = ("macro-twin", "micro-twin", "bench-emulated", "example-real-rig")

@@ -107,9 +107,7 @@ def test_emulated_hardware_drivers_scan_equals_the_direct_scan(engine):
     """DLPC350 driver on its HID fake + trigger driver on the firmware emulator (pty) + GCS
     stage on its emulator, all lit into the twin: the hardware-timed scan reproduces the
     library scan of the flash-resident pattern set."""
-    import tomllib
-
-    from slgui.io.profiles import parse_profile
+    from slgui.io.profiles import parse_profile, tomllib
     from slgui.io.resources import profile_path
 
     d = tomllib.loads(profile_path("bench-emulated").read_text())
