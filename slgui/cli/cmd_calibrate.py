@@ -13,6 +13,9 @@
     same sweep re-captured with the LUT applied (residual, thesis Fig 26); ``--drift``
     holds sub-folders ``tMINUTES`` of repeated sweeps (thesis Figs 27-28). Writes the LUT
     file and a plot PNG.
+
+``slgui intensity-sweep --out DIR [--step 5] [--lut lut.json]``
+    writes the sweep's pattern folder (uniform levels ``lvlNNN``) to project.
 """
 from __future__ import annotations
 
@@ -25,8 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.calibration.boards import BoardSpec
-from ..core.calibration.intensity import (LUT_KINDS, THESIS_RESIDUAL_TOL, analyse_response,
-                                          drift_analysis, linearity_residual, measure_response)
+from ..core.calibration.intensity import (LUT_KINDS, THESIS_RESIDUAL_TOL, SweepPlan,
+                                          analyse_response, drift_analysis, linearity_residual,
+                                          measure_response)
 from ..core.calibration.model import LensModel
 from ..core.calibration.projector import CORNER_METHODS
 from ..core.calibration.session import BOARD_SOURCES, CalibrationOptions, CalibrationSession
@@ -38,7 +42,8 @@ from ..io.opencv_yaml import RIG_STYLES, load_camera_yaml, save_opencv_yaml
 from ..io.patternset import frame_files, load_frames, load_pattern_set
 from ..io.rigfile import load_rig, save_rig
 
-__all__ = ["register", "run_calibrate", "run_calibrate_intensity", "read_sweep_folder"]
+__all__ = ["register", "run_calibrate", "run_calibrate_intensity", "run_intensity_sweep",
+           "read_sweep_folder"]
 
 
 def _say(msg: str) -> None:
@@ -110,6 +115,19 @@ def register(subparsers) -> None:
     q.add_argument("--drift-levels", default=None,
                    help="levels for the drift report, e.g. 40,210 (default: lowest, highest)")
     q.set_defaults(func=run_calibrate_intensity)
+
+    w = subparsers.add_parser(
+        "intensity-sweep", help="write the uniform-level pattern folder of an intensity sweep",
+        description="Pattern folder (images + manifest) of uniform levels lvlNNN for "
+                    "calibrate-intensity; with --lut the levels go through that LUT (the "
+                    "re-measurement of thesis Figs 25-26).")
+    w.add_argument("--out", required=True, help="new pattern folder")
+    w.add_argument("--projector", type=_size, default=(1024, 768), help="WxH (default 1024x768)")
+    w.add_argument("--lo", type=int, default=0)
+    w.add_argument("--hi", type=int, default=255)
+    w.add_argument("--step", type=int, default=1)
+    w.add_argument("--lut", default=None, help="LUT file to apply (verification sweep)")
+    w.set_defaults(func=run_intensity_sweep)
 
 
 # -- calibrate ---------------------------------------------------------------------------------
@@ -226,6 +244,19 @@ def read_sweep_folder(folder: str | Path) -> dict[int, list[np.ndarray]]:
         raise ValueError(f"{folder}: {len(out)} sweep levels found; need >= 3 images named "
                          "lvlNNN.png (or lvlNNN_K.png for repeats)")
     return out
+
+
+def run_intensity_sweep(args) -> int:
+    from ..io.lutfile import load_lut
+    from ..io.patternset import write_pattern_set
+
+    plan = SweepPlan.make(args.lo, args.hi, args.step)
+    lut = load_lut(args.lut)[0].to_dict() if args.lut else None
+    ps = plan.pattern_set(args.projector[0], args.projector[1], lut)
+    write_pattern_set(ps, args.out)
+    print(f"wrote {len(ps.frames)} sweep patterns ({plan.levels[0]}..{plan.levels[-1]} step "
+          f"{args.step}{', through ' + args.lut if args.lut else ''}) to {args.out}")
+    return 0
 
 
 def _drift_folders(folder: str | Path) -> list[tuple[float, Path]]:

@@ -161,3 +161,23 @@ def test_calibrate_intensity_bad_input(tmp_path, capsys):
     rc = main(["calibrate-intensity", str(tmp_path / "sweep"), "--out", str(out),
                "--drift", str(tmp_path / "sweep")])
     assert rc == 2 and "tMINUTES" in capsys.readouterr().err and not out.exists()
+
+
+def test_intensity_sweep_pattern_folder(tmp_path, capsys):
+    from slgui.io.patternset import load_pattern_set
+
+    lut_file = tmp_path / "lut.json"
+    from slgui.core.patterns import IntensityLUT
+    from slgui.io.lutfile import save_lut
+
+    save_lut(IntensityLUT(kind="linear", lo=40, hi=210), lut_file)
+    rc = main(["intensity-sweep", "--out", str(tmp_path / "sw"), "--projector", "64x48",
+               "--step", "51", "--lut", str(lut_file)])
+    assert rc == 0, capsys.readouterr().err
+    ps = load_pattern_set(tmp_path / "sw")
+    assert ps.names == ("lvl000", "lvl051", "lvl102", "lvl153", "lvl204", "lvl255")
+    lo = cv2.imread(str(tmp_path / "sw" / "lvl000.png"), cv2.IMREAD_GRAYSCALE)
+    hi = cv2.imread(str(tmp_path / "sw" / "lvl255.png"), cv2.IMREAD_GRAYSCALE)
+    assert lo.shape == (48, 64) and (lo == 40).all() and (hi == 210).all()
+    rc = main(["intensity-sweep", "--out", str(tmp_path / "sw"), "--step", "0"])
+    assert rc == 2 and "step must be >= 1" in capsys.readouterr().err

@@ -1,5 +1,9 @@
 """Joint refinement of a projector-camera rig: bundle adjustment over every board pose.
 
+The objective is the thesis' eq. 49 (sum of squared camera and projector reprojection
+errors of the reference points, minimised together) extended to every board pose at
+once, with the rigid transforms of eq. 40 (board -> camera -> projector).
+
 Free parameters: camera intrinsics, projector intrinsics (each per its
 :class:`LensModel`), the projector extrinsics ``X_proj = R X_cam + T`` and the pose
 ``(r_i, t_i)`` of every board (board -> camera). Residuals are the reprojection errors of
