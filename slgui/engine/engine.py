@@ -96,11 +96,14 @@ class Engine:
         prof = profile if isinstance(profile, RigProfile) else load_profile(profile)
         check_profile(prof)
         with self._lock:
+            if self._closed:
+                raise EngineClosed("engine is shut down")
             if self._state.busy or self._run_pending:
                 raise EngineBusy(f"engine is {self._state.value}: cannot connect now")
             if self._devs is not None:
                 raise EngineBusy("already connected: disconnect() first")
-            self._set_state(RunState.CONNECTING)
+            prev, self._state = self._state, RunState.CONNECTING
+        self.bus.emit(StateChanged(run_id=self._run_id, state=RunState.CONNECTING, previous=prev))
         return self._submit(self._do_connect, prof, bench)
 
     def disconnect(self) -> cf.Future:
@@ -147,11 +150,14 @@ class Engine:
 
     def cancel(self) -> None:
         """Cancel the current run at the next frame boundary (no-op when idle)."""
+        prev = None
         with self._lock:
             if self._state in (RunState.RUNNING, RunState.PAUSED) or self._run_pending:
                 self._cancel.set()
                 if self._state in (RunState.RUNNING, RunState.PAUSED):
-                    self._set_state(RunState.CANCELING)
+                    prev, self._state = self._state, RunState.CANCELING
+        if prev is not None:
+            self.bus.emit(StateChanged(run_id=self._run_id, state=RunState.CANCELING, previous=prev))
 
     def pause(self) -> None:
         with self._lock:

@@ -1,7 +1,9 @@
 """Engine events and a thread-safe event bus with a small, Qt-bridgeable interface.
 
 Callbacks run on the engine's worker thread, synchronously and in order; they must return
-quickly (copy what you need, hand heavy work elsewhere). A callback that raises is logged
+quickly (copy what you need, hand heavy work elsewhere). Two state changes are immediate
+and come from the calling thread instead: CONNECTING (``connect()``) and CANCELING
+(``cancel()``). A callback that raises is logged
 and never stops the engine. To use the engine from a Qt GUI without blocking, forward
 events to a signal — Qt queues cross-thread emissions to the receiver's thread::
 

@@ -53,6 +53,7 @@ class TriggerFirmwareEmulator(PtyEmulator):
         self._pulse_thread: threading.Thread | None = None
         self._listeners: list[Callable[[str, int], None]] = []
         self.pulse_times: list[float] = []     # monotonic time of every camera pulse
+        self._overflow_pending = False
 
     # -- listeners (the "cables" to camera and projector) -------------------------------
     def add_listener(self, fn: Callable[[str, int], None]) -> None:
@@ -74,9 +75,6 @@ class TriggerFirmwareEmulator(PtyEmulator):
         self.last_error = code
         self.reply(f"ERR {code} {text}")
 
-    def on_overlong(self, buf: bytes) -> None:
-        self._overflow = True
-
     def _split(self, buf: bytes) -> bytes:
         # mirror the sketch: >63 chars before '\n' -> one "ERR 5" when the '\n' arrives
         while True:
@@ -87,7 +85,7 @@ class TriggerFirmwareEmulator(PtyEmulator):
                     return b""
                 return buf
             line, buf = buf[:i], buf[i + 1:]
-            if getattr(self, "_overflow_pending", False) or len(line.rstrip(b"\r")) > LINE_MAX:
+            if self._overflow_pending or len(line.rstrip(b"\r")) > LINE_MAX:
                 self._overflow_pending = False
                 self.received.append(line)
                 self._err(5, "line too long")
