@@ -105,3 +105,36 @@ def test_options_are_validated():
         CalibrationOptions(board_source="black")
     with pytest.raises(ValueError, match="min_patch_fraction"):
         CalibrationOptions(min_patch_fraction=0)
+
+
+def test_board_in_the_mean_image_of_a_phase_only_pattern_set():
+    """No white frame: the board is found in the decoded mean image; its corners get
+    projector coordinates from both phase maps (direct and local homography)."""
+    import math
+
+    from slgui.core.patterns import multifreq_set
+
+    from .test_boards import _board_image
+
+    ps = multifreq_set(256, 192, fringes=(1, 8), steps=4, axes=("u", "v"), white_black=False)
+    board = BoardSpec.parse("checker:9x6:10")
+    albedo = cv2.GaussianBlur(_board_image(board), (0, 0), 0.8).astype(np.float64) / 255
+    h, w = albedo.shape
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64)
+    u, v = 0.45 * x + 0.05 * y + 3.0, 0.02 * x + 0.40 * y + 2.0
+    frames = {}
+    for f in ps.frames:
+        a = math.radians(f.angle_deg)
+        s = u * math.cos(a) + v * math.sin(a)
+        lin = f.offset + f.amplitude * np.cos(2 * np.pi * s / f.period + f.shift)
+        frames[f.name] = np.clip(np.rint(10 + 230 * (0.1 + 0.9 * albedo) * lin), 0, 255).astype(np.uint8)
+    for method, tol in (("homography", 0.05), ("direct", 0.1)):
+        s = CalibrationSession(board, ps, CalibrationOptions(corner_method=method))
+        rec = s.add_pose(frames, name="p")
+        assert rec.board_source == "mean" and rec.n_camera == 54 and rec.n_projector == 54
+        c = rec.camera_points
+        truth = np.stack([0.45 * c[:, 0] + 0.05 * c[:, 1] + 3.0,
+                          0.02 * c[:, 0] + 0.40 * c[:, 1] + 2.0], axis=1)
+        assert np.abs(rec.projector_points - truth).max() < tol, method
+    with pytest.raises(ValueError, match="no white frame"):
+        CalibrationSession(board, ps, CalibrationOptions(board_source="white")).add_pose(frames)
