@@ -341,7 +341,8 @@ def run_angle(args) -> int:
 
     from .twin_runs import make_twin, perturbed_rig
 
-    twin = make_twin(args.profile, args.camera, args.seed)
+    # the thesis linearised its projector first (intensity calibration, 3.2.1)
+    twin = make_twin(args.profile, args.camera, args.seed, gamma=args.gamma)
     if args.roll:
         twin = rolled_projector(twin, args.roll)
     rig = perturbed_rig(twin.rig, args.miscalibrate) if args.miscalibrate else twin.rig
@@ -428,6 +429,8 @@ def register(sub) -> None:
     q.add_argument("--angle-preset", default="multifreq-xy", help="u+v preset for eq. 19")
     q.add_argument("--roll", type=float, default=9.0,
                    help="twin: projector roll (deg) giving the thesis' 9 deg epipolar tilt")
+    q.add_argument("--gamma", type=float, default=1.0,
+                   help="twin: projector gamma (default 1 = linearised, as the thesis)")
     q.add_argument("--plane", help="frames of the reference plane (real)")
     q.add_argument("--block", help="frames of the raised block (real)")
     add_out_args(q)
