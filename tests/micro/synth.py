@@ -55,3 +55,41 @@ def true_centres(H: np.ndarray, indices: np.ndarray, pitch: float) -> np.ndarray
     xy = np.c_[indices.astype(np.float64) * pitch, np.ones(len(indices))]
     p = xy @ H.T
     return p[:, :2] / p[:, 2:3]
+
+
+def texture(shape, seed=0, scale=2.0) -> np.ndarray:
+    """Rich random texture in [0.1, 0.9] (smoothed noise)."""
+    rng = np.random.default_rng(seed)
+    t = cv2.GaussianBlur(rng.random(shape).astype(np.float32), (0, 0), scale)
+    t = (t - t.min()) / (t.max() - t.min())
+    return (0.1 + 0.8 * t).astype(np.float32)
+
+
+def blur_stack(image: np.ndarray, depth: np.ndarray, K: int, blur_per_slice: float = 1.2,
+               min_sigma: float = 0.3) -> np.ndarray:
+    """K slices: slice k blurs pixel x with sigma = blur_per_slice * |depth(x) - k|
+    (depth in slice units), by interpolating between precomputed Gaussian blur levels."""
+    sig_levels = np.r_[0.0, np.geomspace(min_sigma, blur_per_slice * K + 1, 24)]
+    blurred = [image.astype(np.float32)] + [cv2.GaussianBlur(image.astype(np.float32), (0, 0), s)
+                                            for s in sig_levels[1:]]
+    B = np.stack(blurred)
+    out = []
+    for k in range(K):
+        sig = blur_per_slice * np.abs(depth - k)
+        i = np.clip(np.searchsorted(sig_levels, sig) - 1, 0, len(sig_levels) - 2)
+        lo, hi = sig_levels[i], sig_levels[i + 1]
+        t = np.clip((sig - lo) / (hi - lo), 0, 1)
+        yy, xx = np.indices(depth.shape)
+        out.append(((1 - t) * B[i, yy, xx] + t * B[i + 1, yy, xx]).astype(np.float32))
+    return np.stack(out)
+
+
+def slope_depth(shape, K: int, margin: float = 0.5) -> np.ndarray:
+    """Depth (slice units) rising left to right from ``margin`` to ``K - 1 - margin``."""
+    h, w = shape
+    x = np.linspace(margin, K - 1 - margin, w, dtype=np.float32)
+    return np.broadcast_to(x, shape).copy()
+
+
+def to_u8(a: np.ndarray) -> np.ndarray:
+    return np.clip(np.rint(a * 255.0), 0, 255).astype(np.uint8)

@@ -75,11 +75,11 @@ def _project_scale(M: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     return out
 
 
-def _ecc(tmpl, img, mode, W0, iterations, eps, gauss):
+def _ecc(tmpl, img, mode, W0, iterations, eps, gauss, mask=None):
     W = (W0[:2] if mode != cv2.MOTION_HOMOGRAPHY else W0).astype(np.float32)
     crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, eps)
     try:
-        _, W = cv2.findTransformECC(tmpl, img, W, mode, crit, None, gauss)
+        _, W = cv2.findTransformECC(tmpl, img, W, mode, crit, mask, gauss)
     except cv2.error as e:
         raise ValueError(f"slice alignment did not converge (ECC): {str(e).splitlines()[-1]}") from None
     out = np.eye(3)
@@ -117,9 +117,14 @@ def estimate_warp(reference: np.ndarray, image: np.ndarray, motion: str = "scale
         Wl = _ecc(ta, tb, mode, Wl, iterations, eps, gauss)
         if motion == "scale":
             Wl = _project_scale(Wl, ta.shape)
-            Wt = _ecc(ta, cv2.warpPerspective(tb, Wl, ta.shape[::-1],
-                                              flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP),
-                      cv2.MOTION_TRANSLATION, np.eye(3), iterations, eps, gauss)
+            warped = cv2.warpPerspective(tb, Wl, ta.shape[::-1], borderMode=cv2.BORDER_REFLECT,
+                                         flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+            # only where the warped slice has real data (a border would bias the shift)
+            inside = cv2.warpPerspective(np.ones(tb.shape, np.uint8), Wl, ta.shape[::-1],
+                                         flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+            inside = cv2.erode(inside, np.ones((5, 5), np.uint8))
+            Wt = _ecc(ta, warped, cv2.MOTION_TRANSLATION, np.eye(3), iterations, eps, gauss,
+                      inside if inside.any() else None)
             Wl = Wl @ Wt
         W = np.linalg.inv(S) @ Wl @ S
     return W

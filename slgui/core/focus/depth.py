@@ -40,11 +40,12 @@ def index_to_position(index: np.ndarray, positions: Sequence[float]) -> np.ndarr
 
 
 def depth_from_focus(levels, positions: Sequence[float] | None = None, measure: str = "nglv",
-                     window: int = 9, median: int = 5, min_reliability: float = 0.05,
-                     **kw) -> FocusDepth:
-    """Depth-from-focus map of a stack (see :func:`select_focus` for the arguments)."""
+                     window: int = 9, median: int = 5, min_reliability: float | None = None,
+                     halo_ratio: float = 0.4, **kw) -> FocusDepth:
+    """Depth-from-focus map of a stack (see :func:`select_focus` for the arguments; the
+    halo rejection is stricter than for fusion: a depth map must not follow defocus halos)."""
     sel = select_focus(levels, measure=measure, window=window, median=median,
-                       min_reliability=min_reliability, **kw)
+                       min_reliability=min_reliability, halo_ratio=halo_ratio, **kw)
     if positions is not None:
         if len(positions) != sel.n_slices:
             raise ValueError(f"{len(positions)} focus positions for {sel.n_slices} slices")

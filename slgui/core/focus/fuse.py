@@ -35,7 +35,7 @@ import numpy as np
 from .measures import check_window, focus_measure
 
 __all__ = ["FocusSelection", "select_focus", "fuse_stack", "fuse_frames", "as_stack",
-           "push_pull_fill"]
+           "push_pull_fill", "noise_reliability"]
 
 
 # --------------------------------------------------------------------------- validation
@@ -232,8 +232,16 @@ def _level_measure(level, measure: str, window: int) -> np.ndarray:
     return F
 
 
+def noise_reliability(window: int, k_sigma: float = 2.0) -> float:
+    """Reliability ``1 - F_min/F_max`` that pure noise reaches: a window of ``n = w^2``
+    samples estimates a variance to a relative ``sqrt(2/n)``; the spread of K such
+    estimates is about ``+-k_sigma`` of that."""
+    s = k_sigma * np.sqrt(2.0 / (window * window))
+    return float(1.0 - (1.0 - s) / (1.0 + s))
+
+
 def select_focus(levels, measure: str = "nglv", window: int = 9, median: int = 5,
-                 min_reliability: float = 0.05, halo_ratio: float = 0.2,
+                 min_reliability: float | None = None, halo_ratio: float = 0.2,
                  halo_window: int | None = None,
                  valid: Sequence[np.ndarray] | None = None) -> FocusSelection:
     """Choose, per pixel, the sharpest of K focus levels (thesis Appendix A).
@@ -243,7 +251,8 @@ def select_focus(levels, measure: str = "nglv", window: int = 9, median: int = 5
     measures are summed so the choice does not depend on a fringe's phase.
     ``valid``: optional K boolean maps (e.g. the coverage of aligned slices); a slice is
     never chosen outside its valid area (the area is eroded by the window).
-    ``median``: 0/1 (off), 3 or 5. Pixels whose reliability is below ``min_reliability``,
+    ``median``: 0/1 (off), 3 or 5. Pixels whose reliability is below ``min_reliability``
+    (default :func:`noise_reliability` of the window: what camera noise alone produces),
     or whose peak focus measure is below ``halo_ratio`` times the largest peak within
     ``halo_window`` (default ``4 * window + 1``; the defocus halo of a nearby sharp
     feature), take their index from confident pixels (:func:`push_pull_fill`).
@@ -251,6 +260,8 @@ def select_focus(levels, measure: str = "nglv", window: int = 9, median: int = 5
     window = check_window(window)
     if median not in (0, 1, 3, 5):
         raise ValueError(f"median must be 0, 1, 3 or 5, got {median!r}")
+    if min_reliability is None:
+        min_reliability = noise_reliability(window)
     if not 0.0 <= float(min_reliability) < 1.0:
         raise ValueError(f"min_reliability must be in [0, 1), got {min_reliability!r}")
     if not 0.0 <= float(halo_ratio) < 1.0:

@@ -138,7 +138,7 @@ def _salience(level, levels: int, window: int) -> list[np.ndarray]:
 
 
 def select_pyramid(levels, n_levels: int = 5, window: int = 9, median: int = 5,
-                   match_lo: float = 0.7, match_hi: float = 0.9) -> PyramidSelection:
+                   match_lo: float = 0.5, match_hi: float = 0.8) -> PyramidSelection:
     """Choose per pyramid band and pixel the slice of highest salience (module docstring).
 
     ``levels``: stack ``(K, H, W[, C])``, sequence of K images, or sequence of K sequences
