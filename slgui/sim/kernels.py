@@ -13,14 +13,35 @@ mirror fill factor (hard DLP pixels with dark gaps); outside the DMD the light i
 """
 from __future__ import annotations
 
+import contextlib
 import threading
 
+import numba
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["integrate", "KERNEL_LOCK"]
+__all__ = ["integrate", "KERNEL_LOCK", "numba_threads", "PARALLEL_MIN_WORK"]
 
 KERNEL_LOCK = threading.Lock()
+# Below this many element operations a kernel runs on the calling thread only: on a
+# shared machine, waking the worker threads of a parallel region costs more than the
+# work (measured: 160x120 frame 21 ms parallel vs 6 ms on one thread under load).
+PARALLEL_MIN_WORK = 2_000_000
+
+
+@contextlib.contextmanager
+def numba_threads(work: int):
+    """Run numba parallel kernels inside on 1 thread for small ``work``, else all."""
+    old = numba.get_num_threads()
+    want = 1 if work < PARALLEL_MIN_WORK else numba.config.NUMBA_NUM_THREADS
+    if want == old:
+        yield
+        return
+    numba.set_num_threads(want)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
 @njit(cache=True, inline="always")
@@ -100,7 +121,7 @@ def integrate(P: np.ndarray, su, sv, sw, du: float = 0.0, dv: float = 0.0,
         if P.shape[0] != 1:
             raise ValueError("a blur-level stack needs per-sample level indices")
     out = np.empty(n, np.float32)
-    with KERNEL_LOCK:
+    with KERNEL_LOCK, numba_threads(n * S * P.shape[0]):
         _integrate(P, lvl, frac, su, sv, sw, np.float32(du), np.float32(dv),
                    1 if nearest else 0, np.float32(fill), out)
     return out

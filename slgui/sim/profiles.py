@@ -143,7 +143,8 @@ def _lens(size, f_px, cpp, dist=None, center_offset=(0.0, 0.0)):
 
 def macro_rig(camera="640x480", projector=None, proj_dist=None):
     """(Rig, info) of the macro twin. ``camera``: ``"640x480"``, ``"2048x2048"`` or any
-    ``(w, h)`` (the GE680's field scaled); ``projector``: ``(w, h)`` scales the DMD."""
+    ``(w, h)`` (the GE680's field scaled); ``projector``: ``(w, h)`` scales the DMD;
+    ``proj_dist``: optional projector distortion (k1, k2, p1, p2, k3)."""
     key = camera if isinstance(camera, str) and camera in MACRO["cameras"] else None
     cam_size = parse_size(camera)
     if key is None:
@@ -181,15 +182,16 @@ def macro_rig(camera="640x480", projector=None, proj_dist=None):
     return rig, info
 
 
-def micro_rig(camera=None, projector=None):
-    """(Rig, info) of the micro twin; ``camera``/``projector`` sizes scale the optics."""
+def micro_rig(camera=None, projector=None, proj_dist=None):
+    """(Rig, info) of the micro twin; ``camera``/``projector`` sizes scale the optics;
+    ``proj_dist`` optional projector distortion (k1, k2, p1, p2, k3)."""
     m = MICRO
     fc = m["cam_mag"] * m["cam_wd"] / m["cam_pitch"]
     cam = _lens(m["cam_size"], fc, m["cam_cpp"], (m["cam_k1"], 0, 0, 0, 0))
     if camera is not None:
         cam = scale_lens(cam, *parse_size(camera))
     fp = m["proj_mag"] * m["proj_wd"] / m["proj_pitch"]
-    proj = _lens(m["proj_size"], fp, (0.0, 0.0))
+    proj = _lens(m["proj_size"], fp, (0.0, 0.0), proj_dist)
     if projector is not None:
         proj = scale_lens(proj, *parse_size(projector, "projector"))
     A = np.array([0.0, 0.0, m["cam_wd"]])

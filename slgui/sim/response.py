@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
+import cv2
 import numpy as np
 
 __all__ = ["ProjectorResponse"]
@@ -76,9 +77,12 @@ class ProjectorResponse:
         if a.dtype.kind not in "ui":
             raise ValueError(f"pattern image must be an integer or float array, got {a.dtype}")
         mx = (1 << bits) - 1
-        if a.size and (a.min() < 0 or a.max() > mx):
+        full_range = a.dtype == np.uint8 and bits == 8
+        if a.size and not full_range and (a.max() > mx or (a.dtype.kind == "i" and a.min() < 0)):
             raise ValueError(f"pattern image values must lie within 0..{mx} for a {bits}-bit projector")
-        return self.lut(bits)[a.astype(np.intp, copy=False)]
+        if full_range:
+            return cv2.LUT(np.ascontiguousarray(a), self.lut(8))     # fastest 8-bit path
+        return np.take(self.lut(bits), a)
 
 
 @lru_cache(maxsize=32)

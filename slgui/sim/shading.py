@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .kernels import numba_threads
+
 __all__ = ["shade_rays"]
 
 NAN = np.nan
@@ -137,13 +139,14 @@ def shade_rays(twin, d, s, nrm, albedo, spec, shin) -> dict:
     for k in ("cos_i", "w", "amb", "cd0", "ck", "pd0", "pk", "cscale", "pscale", "dist"):
         out[k] = np.empty(n)
     kp = np.array([prj.fx, prj.fy, prj.cx, prj.cy, prj.skew])
-    _shade(np.ascontiguousarray(d), s, np.ascontiguousarray(nrm), albedo, spec, shin,
-           rig.R, rig.T, kp, prj.dist, float(prj.width), float(prj.height),
-           rig.projector_center, float(twin.proj_ref_depth), bool(twin.vignetting),
-           np.asarray(twin.camera_focus.normal), float(twin.camera_focus.distance),
-           np.asarray(twin.projector_focus.normal), float(twin.projector_focus.distance),
-           float(rig.camera.fx),
-           out["X"], out["Xp"], out["uv"], out["in_fov"], out["cos_i"], out["w"], out["amb"],
-           out["cd0"], out["ck"], out["pd0"], out["pk"], out["cscale"], out["pscale"],
-           out["ldir"], out["dist"])
+    with numba_threads(8 * n):
+        _shade(np.ascontiguousarray(d), s, np.ascontiguousarray(nrm), albedo, spec, shin,
+               rig.R, rig.T, kp, prj.dist, float(prj.width), float(prj.height),
+               rig.projector_center, float(twin.proj_ref_depth), bool(twin.vignetting),
+               np.asarray(twin.camera_focus.normal), float(twin.camera_focus.distance),
+               np.asarray(twin.projector_focus.normal), float(twin.projector_focus.distance),
+               float(rig.camera.fx),
+               out["X"], out["Xp"], out["uv"], out["in_fov"], out["cos_i"], out["w"], out["amb"],
+               out["cd0"], out["ck"], out["pd0"], out["pk"], out["cscale"], out["pscale"],
+               out["ldir"], out["dist"])
     return out

@@ -32,6 +32,8 @@ from .view import View, build_view
 
 __all__ = ["TwinRig", "OVERRIDES"]
 
+_VIEW_CACHE_SAMPLES = 10_000_000     # cached views hold ~60 bytes per camera sub-sample
+
 _SENSOR_KEYS = {f.name for f in fields(SensorModel)} | {"shot_noise"}
 _RESPONSE_KEYS = {"gamma": "gamma", "projector_black": "black", "dead_zone": "dead_zone",
                   "saturation": "saturation", "response_curve": "curve"}
@@ -101,11 +103,13 @@ class TwinRig:
 
     # -- construction --------------------------------------------------------------------
     @classmethod
-    def macro(cls, camera="640x480", projector=None, seed: int = 0, **overrides) -> "TwinRig":
+    def macro(cls, camera="640x480", projector=None, seed: int = 0, projector_dist=None,
+              **overrides) -> "TwinRig":
         """Thesis ch. 3 rig: ``camera`` ``"640x480"`` (GE680), ``"2048x2048"`` (Adimec) or a
         ``(w, h)`` scaling the optics (same field of view); ``projector`` ``(w, h)`` scales
-        the DMD. Defocus is off by default (``with_(defocus=True)`` turns it on)."""
-        rig, info = profiles.macro_rig(camera, projector)
+        the DMD; ``projector_dist`` (k1, k2, p1, p2, k3) gives the projector lens a
+        distortion (none by default). Defocus is off by default (``defocus=True``)."""
+        rig, info = profiles.macro_rig(camera, projector, projector_dist)
         m = profiles.MACRO
         key = info["camera_key"]
         c = m["cameras"][key]
@@ -122,12 +126,13 @@ class TwinRig:
         return twin.with_(**overrides) if overrides else twin
 
     @classmethod
-    def micro(cls, camera=None, projector=None, seed: int = 0, **overrides) -> "TwinRig":
+    def micro(cls, camera=None, projector=None, seed: int = 0, projector_dist=None,
+              **overrides) -> "TwinRig":
         """Thesis ch. 5-6 microscope rig (2048x2048 camera at 20.5x, DMD at 1/16.6x);
         ``camera=(256, 256)`` etc. renders the same field at reduced resolution. Defocus
         (NA, eq. 32) is on; the projector focal plane is Scheimpflug-corrected onto the
         stage plane."""
-        rig, info = profiles.micro_rig(camera, projector)
+        rig, info = profiles.micro_rig(camera, projector, projector_dist)
         m = profiles.MICRO
         A = info["aim_point"]
         Ap = rig.to_projector(A)
@@ -298,9 +303,10 @@ class TwinRig:
         posed = scene.moved(t=self.stage_offset(stage_z)) if stage_z else scene
         v = build_view(self, posed, float(stage_z))
         v.cache["geometry"] = (self.rig, self._geometry_key())
+        keep = max(2, min(16, int(_VIEW_CACHE_SAMPLES // v.su.size)))
         with self._lock:
             self._views[key] = (scene, v)
-            while len(self._views) > 8:
+            while len(self._views) > keep:
                 self._views.popitem(last=False)
         return v
 

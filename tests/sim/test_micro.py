@@ -83,6 +83,14 @@ def test_stage_moves_the_scene_along_its_axis(micro_small):
     p0 = v0.scene.features[0]
     assert np.abs((v0.points[v0.hit] - p0) @ n).max() < 1e-9
     assert np.abs((v1.points[v1.hit] - (p0 + 0.05 * axis)) @ n).max() < 1e-9
+    # on a sphere: every point of the moved view, moved back by dz * axis, lies on the
+    # original sphere (view.points follow the stage along its axis)
+    ball = scenes.make("sphere", micro=True, radius=0.3)
+    b0, b1 = twin.view(ball), twin.view(ball, stage_z=0.02)
+    back = b1.points[b1.hit] - 0.02 * axis
+    assert np.abs(np.linalg.norm(back - ball.center, axis=1) - 0.3).max() < 1e-9
+    np.testing.assert_allclose(b1.scene.center, ball.center + 0.02 * axis, atol=1e-15)
+    assert b0.hit.sum() > 100 and b1.hit.sum() > 100
     # a pixel keeps seeing the same dot pattern shifted by the axis' lateral components
     px0 = twin.rig.camera.project(v0.scene.features[:5])
     px1 = twin.rig.camera.project(v1.scene.features[:5])

@@ -124,3 +124,16 @@ def test_moved_scene_reports_truth_in_camera_frame():
     np.testing.assert_allclose(moved.features, board.features @ R.T + t, atol=1e-12)
     Rb, tb = moved.board_pose
     np.testing.assert_allclose(moved.features, moved.object_points @ Rb.T + tb, atol=1e-9)
+
+
+def test_projector_distortion_option_is_in_the_true_rig_and_the_rendering():
+    dist = (0.08, -0.05, 1e-3, -5e-4, 0.0)
+    twin = TwinRig.macro(camera=(96, 72), seed=1, projector_dist=dist)
+    np.testing.assert_allclose(twin.rig.projector.dist, dist)
+    scene = scenes.plane(tilt=(10.0, 5.0))
+    view = twin.view(scene)
+    P = view.points[view.hit]
+    np.testing.assert_allclose(view.proj_uv[view.hit],
+                               twin.rig.projector.project(twin.rig.to_projector(P)), atol=1e-9)
+    plain = TwinRig.macro(camera=(96, 72), seed=1).view(scene)
+    assert np.abs(view.proj_uv - plain.proj_uv)[view.hit].max() > 1.0

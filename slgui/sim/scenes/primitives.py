@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels import numba_threads
 from . import _kernels as K
 from .base import Surface
 
@@ -45,8 +46,9 @@ class PlaneSurface(Surface):
     def intersect(self, o, d, local_points: bool = True):
         T, N, F, P = _buffers(len(d))
         b = np.zeros(4) if self.bounds is None else np.asarray(self.bounds, float)
-        K.plane_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t, b,
-                     self.bounds is not None, float(self.radius or 0.0), T, N, F, P)
+        with numba_threads(4 * len(d)):
+            K.plane_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t, b,
+                         self.bounds is not None, float(self.radius or 0.0), T, N, F, P)
         return T, N, F, P
 
 
@@ -63,8 +65,9 @@ class SphereSurface(Surface):
 
     def intersect(self, o, d, local_points: bool = True):
         T, N, F, P = _buffers(len(d))
-        K.sphere_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t, float(self.radius),
-                      T, N, F, P)
+        with numba_threads(4 * len(d)):
+            K.sphere_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t, float(self.radius),
+                          T, N, F, P)
         return T, N, F, P
 
 
@@ -84,8 +87,9 @@ class BoxSurface(Surface):
 
     def intersect(self, o, d, local_points: bool = True):
         T, N, F, P = _buffers(len(d))
-        K.box_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t,
-                   np.asarray(self.lo, float), np.asarray(self.hi, float), T, N, F, P)
+        with numba_threads(4 * len(d)):
+            K.box_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t,
+                       np.asarray(self.lo, float), np.asarray(self.hi, float), T, N, F, P)
         return T, N, F, P
 
 
@@ -107,6 +111,7 @@ class CylinderSurface(Surface):
 
     def intersect(self, o, d, local_points: bool = True):
         T, N, F, P = _buffers(len(d))
-        K.cylinder_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t, float(self.radius),
-                        float(self.z0), float(self.z1), T, N, F, P)
+        with numba_threads(4 * len(d)):
+            K.cylinder_hits(_origin(o), np.ascontiguousarray(d), self.R, self.t, float(self.radius),
+                            float(self.z0), float(self.z1), T, N, F, P)
         return T, N, F, P
