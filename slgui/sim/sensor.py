@@ -128,11 +128,10 @@ class SensorModel:
             if r:
                 e += r * rng.standard_normal(lam.shape, dtype=np.float32)
         else:
+            # shot + read noise in one normal draw; "auto" redraws dim pixels exactly
             z = rng.standard_normal(lam.shape, dtype=np.float32)
-            if self.shot == "gaussian":
-                e = lam + np.sqrt(lam + r * r) * z
-            else:
-                e = lam + np.sqrt(lam + r * r) * z
+            e = lam + np.sqrt(lam + r * r) * z
+            if self.shot == "auto":
                 low = lam < _POISSON_BELOW
                 if low.any():
                     e[low] = rng.poisson(lam[low]).astype(np.float32) + r * z[low]

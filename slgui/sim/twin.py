@@ -345,12 +345,13 @@ class TwinRig:
 
     def optical(self, view: View, pattern_image, focus: float | None = None,
                 proj_focus: float | None = None, jitter=(0.0, 0.0), bits: int | None = None) -> np.ndarray:
-        """Noise-free relative irradiance on the sensor (before exposure and noise)."""
+        """Noise-free relative irradiance on the sensor (before exposure and noise);
+        ``jitter`` is an explicit pattern shift (no random vibration here)."""
         self._check_view(view)
         light = self._light(pattern_image, bits)
         return optical_image(self, view, light, 0.0 if focus is None else float(focus),
                              0.0 if proj_focus is None else float(proj_focus),
-                             self._jitter(jitter, None))
+                             self._jitter((0.0, 0.0) if jitter is None else jitter, None))
 
     def capture(self, view: View, pattern_image, exposure: float = 1.0, focus: float | None = None,
                 rng=None, proj_focus: float | None = None, jitter=None,
