@@ -110,8 +110,8 @@ def acceptance_report(result, meta: dict, title: str = "Acceptance test (VDI/VDE
     s = rep.section("Summary")
     rows = []
     for q, d in result.summary().items():
-        rows.append([_NAMES[q], f"{d['value'] * 1e3:+.2f} um" if q in ("PS", "SD")
-                     else f"{d['value'] * 1e3:.2f} um", f"{d['limit'] * 1e3:.2f} um",
+        rows.append([_NAMES[q], f"{d['value'] * 1e3:+.2f} µm" if q in ("PS", "SD")
+                     else f"{d['value'] * 1e3:.2f} µm", f"{d['limit'] * 1e3:.2f} µm",
                      d["positions"], "PASS" if d["passed"] else "FAIL"])
     s.table(["quantity", "value (worst position)", "limit (MPE)", "positions", "result"], rows)
     vol, art = result.volume, result.artefacts
@@ -132,7 +132,7 @@ def acceptance_report(result, meta: dict, title: str = "Acceptance test (VDI/VDE
     for q in result.quantities:
         sec = rep.section(_NAMES[q])
         rr = [r for r in result.rows if r.quantity == q]
-        sec.table(["position", "pose (mm)", f"{q} (um)", "limit (um)", "points", "excluded",
+        sec.table(["position", "pose (mm)", f"{q} (µm)", "limit (µm)", "points", "excluded",
                    "result"],
                   [[r.position, r.pose, r.value * 1e3, r.limit * 1e3, r.points, r.excluded,
                     "PASS" if r.passed else "FAIL"] for r in rr])

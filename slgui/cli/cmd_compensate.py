@@ -86,9 +86,9 @@ def run_build_phase(args) -> int:
         lut, rig = r["lut"], sc.rig
         b, a = r["before"], r["after"]
         print(f"phase-error LUT ({', '.join(f'{n}: {c.peak_to_peak_px:.3g} px p-p' for n, c in lut.channels.items())}); "
-              f"validation plane RMS {b.rms * 1e3:.2f} um -> {a.rms * 1e3:.2f} um "
-              f"({100 * (1 - a.rms / b.rms):.1f} % lower), flatness {b.flatness * 1e3:.1f} -> "
-              f"{a.flatness * 1e3:.1f} um")
+              f"validation plane RMS {b.rms * 1e3:.3g} um -> {a.rms * 1e3:.3g} um "
+              f"({100 * (1 - a.rms / b.rms):.1f} % lower), flatness {b.flatness * 1e3:.3g} -> "
+              f"{a.flatness * 1e3:.3g} um")
         out = {"before": b.to_dict(), "after": a.to_dict(), "lut": lut.to_dict()}
         fig = plot_phase_lut(lut, r["profiles"])
     else:
@@ -180,6 +180,8 @@ def run_build_xyz(args) -> int:
     from .evaluate_plots import plot_xyz_compensation
 
     cols, rows = _grid_arg(args.grid)
+    if args.pitch is None:
+        args.pitch = 0.04 if args.profile == "micro" else 6.0
     methods = [args.method] if args.method != "both" else ["idw", "tps"]
     if args.sim:
         if args.miscalibrate == 0.0 and not args.rig:
@@ -231,7 +233,7 @@ def run_build_xyz(args) -> int:
             W, M = np.concatenate(Ws), np.concatenate(Ms)
         table = build_xyz_compensation(W, M, method=methods[-1])
         print(f"xyz table: {len(table.measured)} reference points, transform RMS "
-              f"{table.transform_rms * 1e3:.1f} um, errors RMS x/y/z "
+              f"{table.transform_rms * 1e3:.3g} um, errors RMS x/y/z "
               f"{_xyz(np.sqrt(np.mean(table.errors ** 2, 0)))} um")
         if not args.rig:
             raise ValueError("--rig is needed to store the table (the rig it corrects)")
@@ -244,7 +246,7 @@ def run_build_xyz(args) -> int:
 
 
 def _xyz(v) -> str:
-    return "/".join(f"{x * 1e3:.1f}" for x in v)
+    return "/".join(f"{x * 1e3:.3g}" for x in v)
 
 
 # -- apply ----------------------------------------------------------------------------------------
@@ -397,7 +399,8 @@ def register(sub) -> None:
     q.add_argument("--scans", help="folder of grid scans named by stage offset (mm)")
     q.add_argument("--reference", help="reference table CSV: X,Y,Z,Xs,Ys,Zs per row")
     q.add_argument("--grid", default="12x10", help="circles COLSxROWS (default 12x10)")
-    q.add_argument("--pitch", type=float, default=6.0, help="circle spacing (mm)")
+    q.add_argument("--pitch", type=float, default=None,
+                   help="circle spacing in mm (default 6 macro, 0.04 micro)")
     q.add_argument("--method", choices=("idw", "tps", "both"), default="both",
                    help="idw: thesis 8-nearest weighting; tps: smooth spline (stored: the last)")
     q.add_argument("--range", type=float, default=None, help="twin: reference half range (mm)")

@@ -35,6 +35,9 @@ def add_twin_args(p, preset="multifreq") -> None:
     g.add_argument("--camera", default=None, help="twin camera WxH (default 640x480 / 512x512)")
     g.add_argument("--seed", type=int, default=0, help="twin noise seed")
     g.add_argument("--preset", default=preset, choices=sorted(PRESETS), help="pattern preset")
+    g.add_argument("--defocus", action="store_true",
+                   help="render depth-of-field blur (micro: off by default, standing in for "
+                        "focus-fused captures; its DOF is ~4 um)")
     g.add_argument("--miscalibrate", type=float, default=0.0,
                    help="reconstruct with a mis-calibrated rig (scale of the calibration error)")
 
@@ -55,7 +58,9 @@ def scanner_from_args(args, **kw):
     from ..io.rigfile import load_rig
     from .twin_runs import TwinScanner, make_twin, perturbed_rig
 
-    twin = make_twin(args.profile, args.camera, args.seed, **kw.pop("twin_kw", {}))
+    twin_kw = dict(kw.pop("twin_kw", {}))
+    twin_kw.setdefault("defocus", bool(getattr(args, "defocus", False)))
+    twin = make_twin(args.profile, args.camera, args.seed, **twin_kw)
     rig = load_rig(args.rig) if getattr(args, "rig", None) else twin.rig
     if args.miscalibrate:
         rig = perturbed_rig(rig, args.miscalibrate)
@@ -157,10 +162,10 @@ def run_plane_z(args) -> int:
             return scans[o].points, scans[o].valid, planes[o]
     res = plane_z_sweep(measure, offs, frac, size)
     s = res.summary()
-    print(f"plane z sweep, {s['positions']} positions: RMS error max {s['rms_max'] * 1e3:.2f} / "
-          f"min {s['rms_min'] * 1e3:.2f} / mean {s['rms_mean'] * 1e3:.2f} um; std max "
-          f"{s['std_max'] * 1e3:.2f} / min {s['std_min'] * 1e3:.2f} / mean "
-          f"{s['std_mean'] * 1e3:.2f} um")
+    print(f"plane z sweep, {s['positions']} positions: RMS error max {s['rms_max'] * 1e3:.3g} / "
+          f"min {s['rms_min'] * 1e3:.3g} / mean {s['rms_mean'] * 1e3:.3g} um; std max "
+          f"{s['std_max'] * 1e3:.3g} / min {s['std_min'] * 1e3:.3g} / mean "
+          f"{s['std_mean'] * 1e3:.3g} um")
     write_outputs(args, res.to_dict(), plot_plane_z(res))
     return 0
 
@@ -223,7 +228,7 @@ def run_step_block(args) -> int:
     for label, r in results.items():
         extra = report[label]
         cov = f", coverage {100 * extra['coverage']:.1f} %" if "coverage" in extra else ""
-        err = (f", median |error| {extra['median_error_mm'] * 1e3:.1f} um"
+        err = (f", median |error| {extra['median_error_mm'] * 1e3:.3g} um"
                if "median_error_mm" in extra else "")
         print(f"{label}{cov}{err}")
         for s in r.steps:
@@ -233,7 +238,7 @@ def run_step_block(args) -> int:
                 continue
             print(f"  {s.name}: certified {s.certified_mm:g} mm, measured {s.measured_mm:.4f} mm "
                   f"(error {s.error_mm * 1e3:+.1f} um, {s.error_pct:.2f} %, std "
-                  f"{s.std_mm * 1e3:.1f} um, {s.n_points} points)")
+                  f"{s.std_mm * 1e3:.3g} um, {s.n_points} points)")
     write_outputs(args, report, plot_step_block(results))
     return 0
 
@@ -263,9 +268,9 @@ def run_stability_cmd(args) -> int:
         res = analyze_stability([t for t, _ in folders], [(r.points, r.valid) for r in scans])
     s = res.summary()
     print(f"stability: {s['scans']} scans over {s['duration_s'] / 60:.1f} min, RMS deviation "
-          f"from the first scan mean {s['dev_rms_mean'] * 1e3:.2f} um (max "
-          f"{s['dev_rms_max'] * 1e3:.2f} um), max drift {s['drift_max'] * 1e3:.2f} um"
-          + (f", RMS error {s['error_rms_mean'] * 1e3:.2f} um" if "error_rms_mean" in s else ""))
+          f"from the first scan mean {s['dev_rms_mean'] * 1e3:.3g} um (max "
+          f"{s['dev_rms_max'] * 1e3:.3g} um), max drift {s['drift_max'] * 1e3:.3g} um"
+          + (f", RMS error {s['error_rms_mean'] * 1e3:.3g} um" if "error_rms_mean" in s else ""))
     write_outputs(args, res.to_dict(), plot_stability(res))
     return 0
 
@@ -285,6 +290,8 @@ def run_xy_grid(args) -> int:
 
     _need_mode(args)
     cols, rows = _grid_arg(args.grid)
+    if args.pitch is None:
+        args.pitch = 0.04 if args.profile == "micro" else 6.0
     model = grid_model(cols, rows, args.pitch)
     if args.sim:
         from ..sim import scenes
@@ -315,8 +322,8 @@ def run_xy_grid(args) -> int:
         res = xy_grid_sweep(measure, [o for o, _ in folders], model=model)
     s = res.summary()
     print(f"circle grid {cols}x{rows}, {s['positions']} positions, {s['points']} centres: RMS "
-          f"x {s['rms_x'] * 1e3:.2f} um (std {s['std_x'] * 1e3:.2f}), y {s['rms_y'] * 1e3:.2f} um "
-          f"(std {s['std_y'] * 1e3:.2f}), z {s['rms_z'] * 1e3:.2f} um")
+          f"x {s['rms_x'] * 1e3:.3g} um (std {s['std_x'] * 1e3:.3g}), y {s['rms_y'] * 1e3:.3g} um "
+          f"(std {s['std_y'] * 1e3:.3g}), z {s['rms_z'] * 1e3:.3g} um")
     write_outputs(args, res.to_dict(), plot_xy_grid(res))
     return 0
 
@@ -365,7 +372,8 @@ def register(sub) -> None:
     add_real_args(q)
     q.add_argument("--scans", help="folder of sub-folders named by stage offset (mm)")
     q.add_argument("--grid", default="12x10", help="circles COLSxROWS (default 12x10)")
-    q.add_argument("--pitch", type=float, default=6.0, help="circle spacing in mm")
+    q.add_argument("--pitch", type=float, default=None,
+                   help="circle spacing in mm (default 6 macro, 0.04 micro)")
     q.add_argument("--range", type=float, default=None, help="twin: half range of z (mm)")
     q.add_argument("--step", type=float, default=None, help="twin: z step (mm)")
     add_out_args(q)

@@ -42,3 +42,30 @@ def test_bad_trials_raise():
         analyze_line_trials([np.zeros((10, 10)), np.zeros((10, 10))])
     with pytest.raises(ValueError, match="orientation"):
         line_profile_positions(np.zeros((5, 5)), "diagonal")
+
+
+def test_twin_with_injected_vibration():
+    """The one-pixel line test on the twin: the spread over trials follows the vibration
+    (pattern jitter) injected into the twin, +-2 projector pixels, and vanishes without."""
+    from slgui.core.patterns import FrameSpec, PatternSet, render_frame
+    from slgui.sim import TwinRig, scenes
+
+    ps = PatternSet(1024, 768, (FrameSpec(name="vline", kind="line", position=511.0),))
+    line = render_frame(ps, "vline")
+    plane = scenes.plane(point=(0.0, 0.0, 356.0))
+    still = TwinRig.macro(camera="320x240", seed=1)
+    view = still.view(plane)
+    # camera pixels per projector pixel of shift, from two explicit shifts
+    a = analyze_line_trials([still.capture(view, line, jitter=(0.0, 0.0), rng=1),
+                             still.capture(view, line, jitter=(4.0, 0.0), rng=2)])
+    scale = abs(a.positions[1] - a.positions[0]) / 4.0
+    assert 0.2 < scale < 0.6
+    quiet = analyze_line_trials([still.capture(view, line, rng=10 + k) for k in range(12)],
+                                px_scale=1 / scale)
+    assert quiet.plus_minus < 0.2                       # projector px
+    shaky = still.with_(jitter_px=2.0)
+    sview = shaky.view(plane)
+    r = analyze_line_trials([shaky.capture(sview, line, rng=30 + k) for k in range(30)],
+                            px_scale=1 / scale)
+    assert 1.3 < r.plus_minus < 2.3                     # +-2 px injected (uniform)
+    assert r.std == pytest.approx(2.0 / np.sqrt(3), rel=0.35)
