@@ -14,7 +14,6 @@ The tables are stored in the rig file (``"compensation"`` key) written with ``--
 """
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
@@ -92,7 +91,6 @@ def run_build_phase(args) -> int:
         out = {"before": b.to_dict(), "after": a.to_dict(), "lut": lut.to_dict()}
         fig = plot_phase_lut(lut, r["profiles"])
     else:
-        from ..core.pipeline import reconstruct  # noqa: F401 (via _real_scan)
         from ..io.patternset import load_pattern_set
 
         if not args.frames:

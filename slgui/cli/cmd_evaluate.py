@@ -10,7 +10,6 @@ named by seconds since the first scan).
 """
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 

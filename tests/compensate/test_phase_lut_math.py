@@ -6,7 +6,7 @@ import pytest
 
 from slgui.core.compensate.phase_lut import PhaseErrorLUT, build_phase_lut, channel_period
 from slgui.core.decode import decode
-from slgui.core.patterns import make_preset, render_linear
+from slgui.core.patterns import make_preset
 
 
 def _frames(ps, U, gamma=2.2, sigma=0.5, seed=0, nonsin=0.0):

@@ -21,7 +21,6 @@ bounding box plus ``margin_mm``) are refused by default: the table says nothing 
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
