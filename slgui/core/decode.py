@@ -38,7 +38,8 @@ class DecodeOptions:
     min_modulation: float = 4.0          # B below this is noise
     min_contrast_ratio: float = 0.04     # B / A below this is unusable (ambient washout)
     shadow_threshold: float = 12.0       # white - black, or A when there are no white/black
-    gray_min_contrast: float = 4.0       # |pattern - inverse| of every Gray bit
+    gray_min_contrast: float = 4.0       # |pattern - inverse| of a reliable Gray bit
+    gray_max_unreliable: int = 1         # boundary pixels: one ambiguous bit = +-1 cell
     sensor_bits: int | None = None       # default: 8 for uint8, 16 for uint16 (set 10/12!)
     saturation_level: float | None = None  # default: the sensor maximum
     refine_tol: float = 0.35             # coarse error allowed, in periods of the finer set
@@ -247,7 +248,8 @@ class _ChannelDecoder:
                 w_, b_ = _need(self.frames, [white.name, black.name])
                 thr = (w_.astype(np.float32) + b_.astype(np.float32)) / 2
             code, f, contrast = decode_gray(imgs, st.nbits, st.inverse, thr,
-                                            o.gray_min_contrast * self.smax / 255.0)
+                                            o.gray_min_contrast * self.smax / 255.0,
+                                            o.gray_max_unreliable)
             self.gray_failed = f
             self.gray_contrast = contrast
             self.coarse_err = st.cell / 2

@@ -129,13 +129,21 @@ class Lens:
             return xd, yd
         k1, k2, p1, p2, k3 = self.dist
         x, y = xd.copy(), yd.copy()
-        for _ in range(iterations):
+        for i in range(iterations):
             r2 = x * x + y * y
             radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
             dx = 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
             dy = p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
-            x = (xd - dx) / radial
-            y = (yd - dy) / radial
+            xn = (xd - dx) / radial
+            yn = (yd - dy) / radial
+            if i >= 3 and i % 2 == 1:
+                with np.errstate(invalid="ignore"):
+                    step = np.nanmax(np.abs(xn - x), initial=0.0) + np.nanmax(np.abs(yn - y), initial=0.0)
+                x, y = xn, yn
+                if step < 1e-13:          # ~1e-10 px: converged
+                    break
+            else:
+                x, y = xn, yn
         return x, y
 
     # -- pixels <-> normalised ----------------------------------------------------------

@@ -68,8 +68,15 @@ def test_gray_decode_exhaustive_with_inverse_frames():
 def test_gray_decode_flags_unreliable_bits_and_needs_threshold_without_inverse():
     a = np.full((1, 4), 100, np.uint8)
     b = np.array([[100, 102, 150, 40]], np.uint8)
-    _, failed, _ = decode_gray([a, b], 1, min_contrast=5)
+    _, failed, _ = decode_gray([a, b], 1, min_contrast=5, max_unreliable=0)
     assert failed.tolist() == [[True, True, False, False]]
+    # a boundary pixel has one ambiguous bit (tolerated: +-1 cell); two mean noise
+    hi, lo = np.full((1, 3), 200, np.uint8), np.full((1, 3), 20, np.uint8)
+    mid = np.array([[101, 101, 200]], np.uint8)
+    code, failed, contrast = decode_gray([hi, lo, mid, np.full((1, 3), 100, np.uint8)], 2)
+    assert not failed.any() and contrast.tolist() == [[180, 180, 100]]
+    _, failed, _ = decode_gray([mid, np.full((1, 3), 100, np.uint8)] * 2, 2)
+    assert failed.tolist() == [[True, True, False]]
     with pytest.raises(ValueError, match="white and black"):
         decode_gray([a], 1, inverse=False)
     with pytest.raises(ValueError, match="needs 4 frames"):

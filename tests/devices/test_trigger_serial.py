@@ -24,6 +24,7 @@ def test_driver_identifies_configures_and_runs_a_counted_train(trigger_emulator)
         assert info.firmware == "1.0.0" and info.serial == "SN-EMU"
         cfg = trig.configure(10, 6250, 40, delay_us=0)
         assert cfg.frequency_hz == pytest.approx(160.0)
+        t_start = time.monotonic()
         trig.start()
         st = trig.wait_done(10.0)
         assert st.state == TriggerState.DONE and st.sent == 40
@@ -31,9 +32,12 @@ def test_driver_identifies_configures_and_runs_a_counted_train(trigger_emulator)
     # proj then cam for every pulse, in order
     assert seen[:4] == [("proj", 0), ("cam", 0), ("proj", 1), ("cam", 1)]
     assert len(seen) == 80
-    # 40 pulses at 6250 us * time_scale 0.05: paced by the period, not sent in a burst
+    # 40 pulses at 6250 us * time_scale 0.05: paced by the period, not sent in a burst. The
+    # firmware schedules pulse n at start + n * period, so however loaded the machine, the
+    # last one cannot come before 39 periods after the start command (no wall-clock bound
+    # from above: a late thread only makes it later)
     t = trigger_emulator.pulse_times
-    assert (t[-1] - t[0]) / 39 >= 6250e-6 * 0.05 * 0.75
+    assert t[-1] - t_start >= 39 * 6250e-6 * 0.05
 
 
 def test_reconfiguring_across_shapes_keeps_width_below_period(trigger_emulator):

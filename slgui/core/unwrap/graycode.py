@@ -16,11 +16,15 @@ __all__ = ["decode_gray"]
 
 
 def decode_gray(frames: Sequence[np.ndarray], nbits: int, inverse: bool = True,
-                threshold: np.ndarray | None = None,
-                min_contrast: float = 5.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                threshold: np.ndarray | None = None, min_contrast: float = 5.0,
+                max_unreliable: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Decode MSB-first Gray-code frames -> ``(code index int32, failed bool, contrast float32)``.
 
-    ``contrast`` is the smallest per-bit difference (a quality value in grey levels).
+    A pixel on the boundary between two codes sees exactly one bit half on (the Gray code
+    changes one bit between neighbours), so *one* unreliable bit means the code is right
+    to within one cell whichever way it is read; ``max_unreliable`` such bits are tolerated
+    and more flag the pixel. ``contrast`` is the smallest per-bit difference among the
+    reliable bits (a quality value in grey levels).
     """
     per_bit = 2 if inverse else 1
     if len(frames) != nbits * per_bit:
@@ -31,14 +35,19 @@ def decode_gray(frames: Sequence[np.ndarray], nbits: int, inverse: bool = True,
     binary = np.zeros(shape, np.int32)
     bit_prev = np.zeros(shape, np.int32)
     contrast = np.full(shape, np.inf, np.float32)
+    weak = np.zeros(shape, np.int16)
     thr = None if threshold is None else threshold.astype(np.float32)
     for i in range(nbits):
         pos = frames[i * per_bit].astype(np.float32)
         neg = frames[i * per_bit + 1].astype(np.float32) if inverse else thr
         diff = pos - neg
         gbit = (diff > 0).astype(np.int32)
-        np.minimum(contrast, np.abs(diff), out=contrast)
+        ad = np.abs(diff)
+        low = ad < np.float32(min_contrast)
+        weak += low
+        np.minimum(contrast, np.where(low, np.inf, ad), out=contrast)
         bit_prev ^= gbit              # binary bit = previous binary bit XOR gray bit
         binary = (binary << 1) | bit_prev
-    failed = contrast < np.float32(min_contrast)
+    failed = weak > max_unreliable
+    contrast[~np.isfinite(contrast)] = 0
     return binary, failed, contrast
