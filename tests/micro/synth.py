@@ -93,3 +93,31 @@ def slope_depth(shape, K: int, margin: float = 0.5) -> np.ndarray:
 
 def to_u8(a: np.ndarray) -> np.ndarray:
     return np.clip(np.rint(a * 255.0), 0, 255).astype(np.uint8)
+
+
+def micro_devices(k1c: float = 2e-6, k1p: float = -3e-6):
+    """A camera and a projector microscope model like the thesis rig (20.5x camera at
+    ~20 mm, 16.6x projector at ~36 mm, 30 deg apart), grid frame = world."""
+    from slgui.core.micro import MicroscopeModel
+
+    Rc = rot(180 + 1.0, 0.8, 0.5)
+    cam = MicroscopeModel(2048, 2048, 0.0055, 10.0, 10.0, 400.0, 1030.0, 1015.0, k1=k1c,
+                          sx=1.0004, R=Rc, T=np.array([0.02, -0.03, 20.0]))
+    Cp = np.array([-np.sin(np.deg2rad(30)) * 36.0, 0.0, -np.cos(np.deg2rad(30)) * 36.0])
+    zc = -Cp / np.linalg.norm(Cp)
+    xc = np.cross([0, 1, 0], zc)
+    xc /= np.linalg.norm(xc)
+    yc = np.cross(zc, xc)
+    Rp = np.vstack([xc, yc, zc])
+    proj = MicroscopeModel(1024, 768, 0.0108, 10.0, 26.0, 587.6, 512.0, 384.0, k1=k1p, sx=1.0,
+                           R=Rp, T=-Rp @ Cp)
+    return cam, proj
+
+
+def stage_grid(cols=4, rows=4, planes=20, step=0.01):
+    """(grid_xy, stage, index) of ``cols x rows`` dots (centred) on ``planes`` stage steps."""
+    j, i = np.meshgrid(np.arange(cols) - cols // 2, np.arange(rows) - rows // 2)
+    idx = np.c_[j.ravel(), i.ravel()]
+    s = np.repeat(np.arange(planes) * step, len(idx))
+    idx = np.tile(idx, (planes, 1))
+    return idx * 0.125, s, idx

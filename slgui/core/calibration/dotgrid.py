@@ -372,6 +372,13 @@ def index_grid(points: np.ndarray, tol: float = 0.3, max_residual: float = 0.25)
         if np.array_equal(new_found, found) and np.array_equal(new_idx[found], idx[found]):
             break
         found, idx = new_found, np.where(new_found[:, None], new_idx, idx)
+    # a real grid: dots sit on the nodes (tight residuals) and fill their bounding box
+    ij = idx[found]
+    span = (ij.max(axis=0) - ij.min(axis=0) + 1).prod()
+    fill = found.sum() / float(span)
+    if np.median(res[found]) > 0.08 or fill < 0.5:
+        raise DotNotFoundError(f"blobs do not form a regular dot grid (median lattice residual "
+                               f"{np.median(res[found]):.2f}, fill {fill:.2f})")
     out = np.where(found[:, None], idx, -1)
     out[~found] = -1
     return out, Hm, found

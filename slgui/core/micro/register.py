@@ -78,51 +78,75 @@ def height_image(points: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.where(V, z - med, 0.0).astype(np.float32)
 
 
-def relief_image(points: np.ndarray, valid: np.ndarray, sigma: float = 6.0) -> np.ndarray:
-    """High-passed height map (z minus its Gaussian low-pass, normalised convolution over
-    the valid pixels): the relief features without the overall slope; holes are 0."""
+def relief_image(points: np.ndarray, valid: np.ndarray, sigma: float = 1.5) -> np.ndarray:
+    """Slope image of an organised scan: the (x, y) gradient of the Gaussian-smoothed
+    (``sigma`` px, normalised convolution over the valid pixels) height map, 2 channels.
+    A local operator, so it moves with the part right up to the field edge (a wide
+    high-pass would change near the edges), free of the overall height and tilt."""
     z = height_image(points, valid).astype(np.float64)
     V = np.asarray(valid, bool) & np.isfinite(np.asarray(points)[..., 2])
     w = V.astype(np.float64)
-    lo = cv2.GaussianBlur(z * w, (0, 0), sigma) / np.maximum(cv2.GaussianBlur(w, (0, 0), sigma), 1e-6)
-    hp = np.where(V, z - lo, 0.0)
-    sd = hp[V].std() if V.any() else 1.0
-    return (hp / (sd if sd > 0 else 1.0)).astype(np.float32)
+    num = cv2.GaussianBlur(z * w, (0, 0), sigma, borderType=cv2.BORDER_CONSTANT)
+    den = cv2.GaussianBlur(w, (0, 0), sigma, borderType=cv2.BORDER_CONSTANT)
+    zs = num / np.maximum(den, 1e-6)
+    gx = cv2.Sobel(zs, cv2.CV_64F, 1, 0, ksize=3)
+    gy = cv2.Sobel(zs, cv2.CV_64F, 0, 1, ksize=3)
+    ok = cv2.erode(V.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    g = np.where(ok[..., None], np.stack([gx, gy], axis=-1), 0.0)
+    sd = g[ok].std() if ok.any() else 1.0
+    return (g / (sd if sd > 0 else 1.0)).astype(np.float32)
 
 
-def match_offset(img_prev: np.ndarray, img_k: np.ndarray, guess_px, search_px: int,
-                 margin: int = 4) -> tuple[np.ndarray, float]:
-    """Image shift (px) of the part from ``img_prev`` to ``img_k`` near ``guess_px``:
-    the overlap of ``img_k`` (as predicted by the guess) is searched in ``img_prev`` by
-    normalised cross-correlation (``cv2.matchTemplate``) within ``+-search_px``."""
-    H, W = img_k.shape
-    gx, gy = (int(round(v)) for v in guess_px)
-    m = int(search_px)
-    # pixels p of img_k whose part point sits at p - shift in img_prev (predicted overlap)
-    x0, x1 = max(0, gx) + margin, min(W, W + gx) - margin
-    y0, y1 = max(0, gy) + margin, min(H, H + gy) - margin
-    if x1 - x0 < 16 or y1 - y0 < 16:
+def _subpeak(v, i) -> float:
+    if 0 < i < len(v) - 1:
+        p, q, r = v[i - 1], v[i], v[i + 1]
+        d = p - 2 * q + r
+        return i + (0.5 * (p - r) / d if d < 0 else 0.0)
+    return float(i)
+
+
+def _match_once(img_prev, img_k, gx: int, gy: int, m: int, margin: int, inside: bool):
+    """Best shift within ``+-m`` of ``(gx, gy)`` (parabolic sub-pixel peak). ``inside``:
+    shrink the template so every candidate lies inside ``img_prev`` (unbiased, for the
+    fine search); otherwise search a zero-padded area (coarse search, small overlaps)."""
+    H, W = img_k.shape[:2]
+    e = margin + (m if inside else 0)
+    x0, x1 = max(0, gx) + e, min(W, W + gx) - e
+    y0, y1 = max(0, gy) + e, min(H, H + gy) - e
+    if x1 - x0 < 12 or y1 - y0 < 12:
         raise ValueError("segments overlap too little for feature matching "
-                         f"(predicted overlap {max(0, x1 - x0)}x{max(0, y1 - y0)} px)")
+                         f"(usable overlap {max(0, x1 - x0)}x{max(0, y1 - y0)} px)")
     tmpl = np.ascontiguousarray(img_k[y0:y1, x0:x1])
     sx0, sy0 = x0 - gx - m, y0 - gy - m
     sx1, sy1 = x1 - gx + m, y1 - gy + m
     pad = max(0, -sx0, -sy0, sx1 - W, sy1 - H)
-    big = cv2.copyMakeBorder(img_prev, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
-    area = np.ascontiguousarray(big[sy0 + pad:sy1 + pad, sx0 + pad:sx1 + pad])
+    src = img_prev if pad == 0 else cv2.copyMakeBorder(img_prev, pad, pad, pad, pad,
+                                                        cv2.BORDER_CONSTANT, value=0)
+    area = np.ascontiguousarray(src[sy0 + pad:sy1 + pad, sx0 + pad:sx1 + pad])
     res = cv2.matchTemplate(area, tmpl, cv2.TM_CCOEFF_NORMED)
     _, score, _, (bx, by) = cv2.minMaxLoc(res)
-    # sub-pixel: parabola through the peak
-    def sub(v, i, n):
-        if 0 < i < n - 1:
-            a, b, c = v[i - 1], v[i], v[i + 1]
-            d = a - 2 * b + c
-            return i + (0.5 * (a - c) / d if d < 0 else 0.0)
-        return float(i)
-    fx = sub(res[by], bx, res.shape[1])
-    fy = sub(res[:, bx], by, res.shape[0])
-    # template top-left (x0, y0) in img_k sits at (sx0 + fx, sy0 + fy) in img_prev
+    fx, fy = _subpeak(res[by], bx), _subpeak(res[:, bx], by)
+    # template top-left (x0, y0) of img_k sits at (sx0 + fx, sy0 + fy) in img_prev
     return np.array([x0 - (sx0 + fx), y0 - (sy0 + fy)]), float(score)
+
+
+def match_offset(img_prev: np.ndarray, img_k: np.ndarray, guess_px, search_px: int,
+                 margin: int = 3) -> tuple[np.ndarray, float]:
+    """Image shift (px) of the part from ``img_prev`` to ``img_k`` near ``guess_px``: the
+    predicted overlap of ``img_k`` is found in ``img_prev`` by normalised cross-correlation
+    (``cv2.matchTemplate``) within ``+-search_px``, then re-matched at full overlap size
+    within +-2 px for the sub-pixel peak."""
+    a = np.asarray(img_prev, np.float32)
+    b = np.asarray(img_k, np.float32)
+    if a.shape != b.shape or a.ndim not in (2, 3):
+        raise ValueError("feature matching needs two images of one size")
+    gx, gy = (int(round(v)) for v in guess_px)
+    coarse, score = _match_once(a, b, gx, gy, int(search_px), margin, inside=False)
+    cx, cy = (int(round(v)) for v in coarse)
+    try:
+        return _match_once(a, b, cx, cy, 2, margin, inside=True)
+    except ValueError:
+        return coarse, score
 
 
 @dataclass(frozen=True, eq=False)
