@@ -7,9 +7,10 @@ both devices, and the small test sizes 160x120 / 320x240) this prints, median of
 * the view build (ray casting, shadow rays, radiometry; cached per scene pose);
 * one frame (``capture``: projector response, pattern sampling with pixel integration,
   blur, noise, quantisation) and one frame of a ``capture_set`` (response cached per set);
-* the ratio against a plain-numpy reference of the same per-frame work (cv2.remap of
-  the sub-sample maps + reshape/average) to show what the fused kernel buys, and the
-  cost of exact Poisson shot noise against the default hybrid.
+* the ratio (reference time / twin time) against a plain numpy/OpenCV reference of the
+  same per-frame work (response LUT, cv2.remap of the sub-sample maps, average, normal
+  noise) - what the fused numba kernels buy; and the cost of exact Poisson shot noise
+  against the default hybrid (exact below 64 e-).
 
     .venv/bin/python benchmarks/bench_sim.py [--repeat 7] [--quick]
 """
@@ -41,16 +42,21 @@ def timed(fn, repeat):
     return statistics.median(ts), out
 
 
-def numpy_reference(twin, view, light, rng):
-    """Same per-frame work without the fused kernel: remap every sub-sample, weight,
-    average per pixel, ambient, sensor (bilinear remap, float maps)."""
+def numpy_reference(twin, view, cmd, rng):
+    """The same per-frame work in plain numpy/OpenCV: response LUT, cv2.remap of every
+    sub-sample (bilinear, float maps - note OpenCV interpolates at 1/32 px), weights,
+    per-pixel average, ambient, then normal shot+read noise, full well, gain, rounding."""
     H, W = view.shape
     S = view.su.shape[1]
-    mapx = view.su.reshape(H, W * S)
-    mapy = view.sv.reshape(H, W * S)
-    samp = cv2.remap(light, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+    light = twin.response.lut(8)[cmd]
+    samp = cv2.remap(light, view.su.reshape(H, W * S), view.sv.reshape(H, W * S),
+                     cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
     irr = (samp.reshape(H * W, S) * view.sw).mean(axis=1) + twin.ambient * view.amb
-    return twin.sensor.expose(irr.reshape(H, W).astype(np.float32), 1.0, rng)
+    s = twin.sensor
+    lam = irr * s.white_e + s.dark_current_e
+    e = lam + np.sqrt(lam + s.read_noise_e ** 2) * rng.standard_normal(lam.shape, dtype=np.float32)
+    dn = np.minimum(e, s.full_well_e) / s.gain + s.black_dn
+    return np.clip(np.rint(dn), 0, s.max_dn).astype(s.dtype).reshape(H, W)
 
 
 def bench(label, twin, scene, repeat, micro=False):
@@ -62,9 +68,8 @@ def bench(label, twin, scene, repeat, micro=False):
     names = list(ps.names)[:6]
     twin.capture_set(view, ps, names=names)
     t_set, _ = timed(lambda: twin.capture_set(view, ps, names=names), max(1, repeat // 2))
-    light = twin.response.apply(cmd, 8)
     rng = np.random.default_rng(0)
-    t_ref, _ = timed(lambda: numpy_reference(twin, view, light, rng), repeat)
+    t_ref, _ = timed(lambda: numpy_reference(twin, view, cmd, rng), repeat)
     exact = twin.with_(shot="poisson")
     ev = exact.view(scene)
     exact.capture(ev, cmd)
@@ -72,7 +77,7 @@ def bench(label, twin, scene, repeat, micro=False):
     h, w = twin.camera_shape
     print(f"{label:34s} {w:4d}x{h:<4d} ss={view.supersample}  view {t_view * 1e3:8.0f} ms  "
           f"frame {t_frame * 1e3:7.1f} ms  set/frame {t_set / len(names) * 1e3:7.1f} ms  "
-          f"numpy-ref {t_ref * 1e3:7.1f} ms (x{t_ref / t_frame:4.1f})  "
+          f"numpy-ref {t_ref * 1e3:7.1f} ms (ratio {t_ref / t_frame:4.1f})  "
           f"exact-Poisson {t_pois * 1e3:7.1f} ms")
     return t_frame
 

@@ -14,13 +14,14 @@ mirror fill factor (hard DLP pixels with dark gaps); outside the DMD the light i
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 
 import numba
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["integrate", "KERNEL_LOCK", "numba_threads", "PARALLEL_MIN_WORK"]
+__all__ = ["integrate", "adc", "KERNEL_LOCK", "numba_threads", "PARALLEL_MIN_WORK"]
 
 KERNEL_LOCK = threading.Lock()
 # Below this many element operations a kernel runs on the calling thread only: on a
@@ -124,4 +125,40 @@ def integrate(P: np.ndarray, su, sv, sw, du: float = 0.0, dv: float = 0.0,
     with KERNEL_LOCK, numba_threads(n * S * P.shape[0]):
         _integrate(P, lvl, frac, su, sv, sw, np.float32(du), np.float32(dv),
                    1 if nearest else 0, np.float32(fill), out)
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _adc(lam, z, shot, mode, r, fw, inv_gain, black, maxdn, quantize, out):
+    n = lam.shape[0]
+    use_z = z.shape[0] == n
+    for i in prange(n):
+        lm = lam[i]
+        zi = z[i] if use_z else 0.0
+        if mode == 1:
+            e = lm + math.sqrt(lm + r * r) * zi
+        elif mode == 2:
+            e = shot[i] + r * zi
+        else:
+            e = lm + r * zi
+        if e > fw:
+            e = fw
+        dn = e * inv_gain + black
+        if quantize:
+            dn = np.rint(dn)
+        if dn < 0.0:
+            dn = 0.0
+        elif dn > maxdn:
+            dn = maxdn
+        out[i] = dn
+
+
+def adc(lam, z, shot, mode: int, read_e: float, full_well: float, inv_gain: float,
+        black: float, max_dn: int, quantize: bool, out: np.ndarray) -> np.ndarray:
+    """Electrons -> DN per pixel (flat arrays): ``mode`` 0 no shot noise (``lam + r z``),
+    1 normal shot+read (``lam + sqrt(lam + r^2) z``), 2 given shot counts (``shot + r z``);
+    full-well clip, gain, black level, rounding, ADC clip, cast into ``out``."""
+    with numba_threads(4 * lam.shape[0]):
+        _adc(lam, z, shot, int(mode), float(read_e), float(full_well), float(inv_gain),
+             float(black), float(max_dn), bool(quantize), out)
     return out

@@ -21,6 +21,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .kernels import adc
+
 __all__ = ["SensorModel", "SHOT_MODES"]
 
 SHOT_MODES = ("auto", "poisson", "gaussian", "off")
@@ -120,25 +122,29 @@ class SensorModel:
             raise ValueError(f"exposure must be >= 0, got {exposure}")
         lam = self.mean_electrons(irradiance, exposure, prnu_map)
         np.maximum(lam, 0.0, out=lam)
-        r = np.float32(self.read_noise_e)
+        shape = lam.shape
+        lam = lam.ravel()
+        r = float(self.read_noise_e)
+        none = np.zeros(1, np.float32)
+        out = np.empty(lam.size, np.float32 if not self.quantize else self.dtype)
+        args = (float(self.full_well_e), 1.0 / self.gain, float(self.black_dn), self.max_dn,
+                bool(self.quantize))
         if self.shot == "off":
-            e = lam if r == 0 else lam + r * rng.standard_normal(lam.shape, dtype=np.float32)
+            z = rng.standard_normal(lam.size, dtype=np.float32) if r else none
+            adc(lam, z, none, 0, r, *args, out)
         elif self.shot == "poisson":
-            e = rng.poisson(lam).astype(np.float32)
-            if r:
-                e += r * rng.standard_normal(lam.shape, dtype=np.float32)
+            counts = rng.poisson(lam).astype(np.float32)
+            z = rng.standard_normal(lam.size, dtype=np.float32) if r else none
+            adc(lam, z, counts, 2, r, *args, out)
         else:
             # shot + read noise in one normal draw; "auto" redraws dim pixels exactly
-            z = rng.standard_normal(lam.shape, dtype=np.float32)
-            e = lam + np.sqrt(lam + r * r) * z
+            z = rng.standard_normal(lam.size, dtype=np.float32)
+            adc(lam, z, none, 1, r, *args, out)
             if self.shot == "auto":
-                low = lam < _POISSON_BELOW
-                if low.any():
-                    e[low] = rng.poisson(lam[low]).astype(np.float32) + r * z[low]
-        np.minimum(e, np.float32(self.full_well_e), out=e)
-        dn = e * np.float32(1.0 / self.gain) + np.float32(self.black_dn)
-        if not self.quantize:
-            return np.clip(dn, 0, self.max_dn).astype(np.float32)
-        np.rint(dn, out=dn)
-        np.clip(dn, 0, self.max_dn, out=dn)
-        return dn.astype(self.dtype)
+                low = np.nonzero(lam < _POISSON_BELOW)[0]
+                if low.size:
+                    counts = rng.poisson(lam[low]).astype(np.float32)
+                    sub = np.empty(low.size, out.dtype)
+                    adc(lam[low], z[low], counts, 2, r, *args, sub)
+                    out[low] = sub
+        return out.reshape(shape)

@@ -71,7 +71,7 @@ def test_quantisation_levels(bits, dtype):
     assert img.max() == mx and img.min() == 0
     # every level 0..max appears and is the rounded, clipped irradiance
     np.testing.assert_array_equal(np.unique(img), np.arange(mx + 1))
-    np.testing.assert_array_equal(img[0], np.clip(np.rint(ramp[0] * mx), 0, mx))
+    np.testing.assert_array_equal(img[0], np.clip(np.rint(ramp[0].astype(np.float64) * mx), 0, mx))
 
 
 def test_exposure_scales_the_signal_linearly():
