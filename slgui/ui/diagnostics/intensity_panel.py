@@ -12,8 +12,9 @@ from __future__ import annotations
 import time
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import (QComboBox, QFileDialog, QGridLayout, QGroupBox,
-                               QHBoxLayout, QLabel, QSplitter, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QComboBox, QFileDialog, QFrame, QGridLayout, QGroupBox,
+                               QHBoxLayout, QLabel, QScrollArea, QSplitter, QVBoxLayout,
+                               QWidget)
 
 from ...core.calibration.intensity import (LUT_KINDS, THESIS_RESIDUAL_TOL, analyse_response,
                                            linearity_residual)
@@ -145,10 +146,15 @@ class IntensityPanel(QWidget):
         for w in (sweep, lut, drift):
             lv.addWidget(w)
         lv.addWidget(self.summary, 1)
-        left.setMinimumWidth(270)
-        left.setMaximumWidth(360)
+        scroll = QScrollArea()
+        scroll.setWidget(left)
+        scroll.setWidgetResizable(True)
+        scroll.setFrameShape(QFrame.Shape.NoFrame)
+        scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        scroll.setMinimumWidth(300)
+        scroll.setMaximumWidth(380)
         split = QSplitter(Qt.Orientation.Horizontal)
-        split.addWidget(left)
+        split.addWidget(scroll)
         split.addWidget(self.plots)
         split.setStretchFactor(1, 1)
         split.setChildrenCollapsible(False)
