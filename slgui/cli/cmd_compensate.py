@@ -14,6 +14,8 @@ The tables are stored in the rig file (``"compensation"`` key) written with ``--
 """
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 
 import numpy as np
@@ -308,6 +310,9 @@ def angle_experiment(scanner_xy, block, plane, scanner_for_angle, region_top="to
     for label, ang in (("vertical", 0.0), ("optimal", fa.pattern_angle_deg),
                        ("pessimal", fa.pessimal_pattern_angle_deg)):
         sc = scanner_for_angle(ang)
+        # Table 6 measures the block at the pessimal angle on purpose: keep the grazing,
+        # ill-conditioned rays the pipeline normally drops (min_angle_deg)
+        sc.options = dataclasses.replace(sc.options, min_angle_deg=0.0)
         r, v = sc.scan(block)
         h = height if height is not None else float(v.scene.truth("height"))
         top = v.scene.region_mask(v, region_top)

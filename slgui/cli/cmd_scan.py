@@ -6,7 +6,8 @@ from pathlib import Path
 
 from ..core.accuracy import point_accuracy
 from ..core.patterns import PRESETS, make_preset
-from ..core.pipeline import reconstruct
+from ..core.decode import DecodeOptions
+from ..core.pipeline import ReconstructOptions, reconstruct
 from ..io.export import EXPORT_SUFFIXES, export_scan
 
 
@@ -42,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
     view = twin.view(scene)
     ps = make_preset(args.preset, *twin.rig.projector.shape[::-1])
     frames = twin.capture_set(view, ps)
-    res = reconstruct(twin.rig, ps, frames)
+    res = reconstruct(twin.rig, ps, frames,
+                      ReconstructOptions(decode=DecodeOptions(sensor_bits=twin.sensor.bit_depth)))
     acc = point_accuracy(res.points, res.valid, view.points, view.valid)
     print(f"twin {args.profile} {twin.rig.camera.width}x{twin.rig.camera.height}, scene "
           f"{args.scene}, preset {ps.preset}: {acc.line()}")

@@ -17,9 +17,8 @@ from ..core.compensate import attach_compensation
 from ..core.evaluate.circles import detect_circle_grid, match_to_truth, surface_points_at
 from ..core.hdr import decode_hdr, merge_exposures
 from ..core.patterns import make_preset
-from ..core.pipeline import ReconstructOptions, ScanResult, reconstruct
+from ..core.pipeline import ReconstructOptions, ScanResult, measure, reconstruct
 from ..core.rig import Rig
-from ..core.triangulate import triangulate
 
 __all__ = ["make_twin", "perturbed_rig", "rolled_projector", "TwinScanner", "grid_centres_3d",
            "DEFAULT_CAMERA"]
@@ -133,16 +132,7 @@ class TwinScanner:
                                 sensor_max=float(self.twin.sensor.max_dn),
                                 black_level=float(self.twin.sensor.black_dn))
             base = self.options.decode if self.options else None
-            corr = decode_hdr(self.ps, m, base)
-            from ..core.pipeline import rig_corrections
-
-            for c in rig_corrections(self.rig):
-                if hasattr(c, "apply_correspondence"):
-                    corr = c.apply_correspondence(corr, self.rig)
-            pm = triangulate(self.rig, corr)
-            for c in rig_corrections(self.rig):
-                if hasattr(c, "apply_points"):
-                    pm = c.apply_points(pm, corr, self.rig)
+            corr, pm = measure(self.rig, decode_hdr(self.ps, m, base), self.options)
             return ScanResult(pm.points, pm.valid, corr, corr.mean), view
         res = reconstruct(self.rig, self.ps, self.frames(view), self.options)
         return res, view

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PointAccuracy", "point_accuracy"]
+__all__ = ["PointAccuracy", "point_accuracy", "length"]
 
 
 @dataclass(frozen=True)
@@ -20,8 +20,17 @@ class PointAccuracy:
 
     def line(self) -> str:
         return (f"{self.points} points, coverage {100 * self.coverage:.1f} %, RMS "
-                f"{1000 * self.rms_mm:.1f} um (z {1000 * self.rms_z_mm:.1f} um), "
-                f"p99 {1000 * self.p99_mm:.1f} um, max {1000 * self.max_mm:.1f} um")
+                f"{length(self.rms_mm)} (z {length(self.rms_z_mm)}), "
+                f"p99 {length(self.p99_mm)}, max {length(self.max_mm)}")
+
+
+def length(mm: float) -> str:
+    """A length in mm as a readable string: um above 1 um, nm below (micro-scale rigs)."""
+    if abs(mm) >= 1.0:
+        return f"{mm:.3f} mm"
+    if abs(mm) >= 1e-3:
+        return f"{1000 * mm:.1f} um"
+    return f"{1e6 * mm:.0f} nm"
 
 
 def point_accuracy(points: np.ndarray, valid: np.ndarray, truth: np.ndarray,

@@ -65,8 +65,10 @@ class Correspondence:
     masks: dict[str, np.ndarray] = field(default_factory=dict)
     projector_size: tuple[int, int] = (0, 0)
     sensor_max: float = 255.0
-    steps: int = 0                       # N of the finest phase set (for noise models)
-    period: float = 0.0                  # period (px) of the finest phase set
+    steps: int = 0                       # N of the finest phase set of the first channel
+    period: float = 0.0                  # its period (px)
+    periods: dict[str, float] = field(default_factory=dict)     # finest period per channel
+    channel_steps: dict[str, int] = field(default_factory=dict)  # its N per channel
 
     @property
     def u(self) -> np.ndarray | None:
@@ -161,11 +163,10 @@ class _ChannelDecoder:
         return absolute_single(phase, period, self.extent)
 
     def _refine(self, s, phase, period):
-        tol = self.opts.refine_tol
-        if self.next_period is not None:
-            tol = min(tol, 0.5 * self.next_period / period)
-        # a Gray-code estimate is legitimately off by up to half a cell
-        tol = max(tol, self.coarse_err / period + 0.1)
+        # the residual |s - s_prev| is the coarse estimate's error; beyond refine_tol of this
+        # period the fringe order is in doubt. A Gray-code estimate is legitimately off by
+        # up to half a cell, so the allowance grows by that much after one.
+        tol = max(self.opts.refine_tol, self.coarse_err / period + 0.1)
         self.coarse_err = 0.0
         s, f = refine(s, phase, period, tol)
         self.failed |= f
@@ -180,10 +181,7 @@ class _ChannelDecoder:
         s = None
         self.gray_failed = None
         self.coarse_err = 0.0
-        stages = self.ch.stages
-        for i, st in enumerate(stages):
-            # a refined estimate feeds the next stage, which needs it within half its period
-            self.next_period = _first_period(stages[i + 1]) if i + 1 < len(stages) else None
+        for st in self.ch.stages:
             s = self._stage(st, s)
         if self.gray_failed is not None and self.ch.stages[-1].kind == "gray":
             # an unreliable bit matters only when the code is the final coordinate; before a
@@ -207,16 +205,12 @@ class _ChannelDecoder:
             w2 = self._phase(st.sets[1], st.set_shifts[1])
             peq = st.resolved_period
             beat = beat_phase(w1.phase, w2.phase)
-            outer_next = self.next_period
-            self.next_period = p2
             if s is None:
                 s = self._absolute(beat, peq)
                 self.last_period = peq
             else:
                 s = self._refine(s, beat, peq)
-            self.next_period = p1
             s = self._refine(s, w2.phase, p2)
-            self.next_period = outer_next
             s = self._refine(s, w1.phase, p1)
             self._track(w2, len(st.sets[1]), p2)
             self._track(w1, len(st.sets[0]), p1)
@@ -265,15 +259,6 @@ class _ChannelDecoder:
         return s * np.float32(TWO_PI / period)
 
 
-def _first_period(st: Stage) -> float:
-    """Period of the first phase set a stage refines with."""
-    if st.kind == "phase":
-        return st.period
-    if st.kind == "heterodyne":
-        return st.resolved_period
-    return min(st.periods) if st.periods else st.cell
-
-
 def decode(ps: PatternSet, frames, options: DecodeOptions | None = None) -> Correspondence:
     """Decode ``frames`` (``{name: image}`` or a list in set order) of pattern set ``ps``."""
     opts = options or DecodeOptions()
@@ -297,6 +282,7 @@ def decode(ps: PatternSet, frames, options: DecodeOptions | None = None) -> Corr
 
     masks = {n: np.zeros(shape, bool) for n in MASK_NAMES}
     coords, angles, chan_valid = {}, {}, {}
+    periods, chan_steps = {}, {}
     quality = np.full(shape, np.inf, np.float32)
     modulation = None
     mean = None
@@ -340,6 +326,8 @@ def decode(ps: PatternSet, frames, options: DecodeOptions | None = None) -> Corr
         masks["out_of_range"] |= oor & ~(shadow | low | bad_sat | failed)
         coords[ch.name] = np.where(ok, s, np.nan).astype(np.float32)
         angles[ch.name] = ch.angle_deg
+        if dec.finest is not None:
+            periods[ch.name], chan_steps[ch.name] = dec.finest_period, dec.finest_steps
         chan_valid[ch.name] = ok
         np.minimum(quality, q.astype(np.float32), out=quality)
 
@@ -354,4 +342,4 @@ def decode(ps: PatternSet, frames, options: DecodeOptions | None = None) -> Corr
     return Correspondence(coords=coords, angles=angles, valid=valid, channel_valid=chan_valid,
                           quality=quality, modulation=modulation, mean=mean.astype(np.float32),
                           masks=masks, projector_size=(ps.width, ps.height), sensor_max=smax,
-                          steps=steps, period=period)
+                          steps=steps, period=period, periods=periods, channel_steps=chan_steps)

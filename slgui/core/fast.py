@@ -162,12 +162,7 @@ class _Plan:
         self.sin_t = np.sin(sh)
         self.cos_t = np.cos(sh)
         self.extent = float(ps.extent(0.0))
-        tol = np.empty(len(self.periods))
-        for i, P in enumerate(self.periods):
-            t = opts.refine_tol * P
-            if i + 1 < len(self.periods):
-                t = min(t, 0.5 * self.periods[i + 1])
-            tol[i] = t
+        tol = opts.refine_tol * self.periods      # same rule as the general decoder
         self.tol = tol
         self.rays = np.ascontiguousarray(rig.camera.pixel_rays, dtype=np.float32)
         self.R = np.ascontiguousarray(rig.R, np.float64)

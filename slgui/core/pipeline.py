@@ -21,7 +21,7 @@ from .patterns.spec import PatternSet
 from .rig import Rig
 from .triangulate import PointMap, triangulate
 
-__all__ = ["ReconstructOptions", "ScanResult", "reconstruct", "rig_corrections"]
+__all__ = ["ReconstructOptions", "ScanResult", "reconstruct", "measure", "rig_corrections"]
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,7 @@ class ReconstructOptions:
     channel: str | None = None
     corrections: tuple[Any, ...] = ()     # extra corrections, applied after the rig's own
     use_rig_compensation: bool = True
+    min_angle_deg: float = 1.0            # drop rays meeting the projector plane flatter
 
 
 @dataclass
@@ -65,13 +66,11 @@ def rig_corrections(rig: Rig) -> list:
     return list(corrections_from_rig(rig))
 
 
-def reconstruct(rig: Rig, ps: PatternSet, frames, options: ReconstructOptions | None = None) -> ScanResult:
-    """Decode ``frames`` of ``ps`` and triangulate them with ``rig``."""
+def measure(rig: Rig, corr: Correspondence, options: ReconstructOptions | None = None
+            ) -> tuple[Correspondence, PointMap]:
+    """Apply the corrections and triangulate an existing correspondence (e.g. an HDR merge
+    or a re-processed session); returns the corrected correspondence and the point map."""
     opts = options or ReconstructOptions()
-    if (ps.width, ps.height) != (rig.projector.width, rig.projector.height):
-        raise ValueError(f"pattern set is for a {ps.width}x{ps.height} projector but the rig "
-                         f"projector is {rig.projector.width}x{rig.projector.height}")
-    corr = decode(ps, frames, opts.decode)
     if corr.shape != rig.camera.shape:
         raise ValueError(f"frames are {corr.shape[1]}x{corr.shape[0]} but the rig camera is "
                          f"{rig.camera.width}x{rig.camera.height}")
@@ -79,8 +78,19 @@ def reconstruct(rig: Rig, ps: PatternSet, frames, options: ReconstructOptions | 
     for c in corrections:
         if hasattr(c, "apply_correspondence"):
             corr = c.apply_correspondence(corr, rig)
-    pm = triangulate(rig, corr, method=opts.method, channel=opts.channel)
+    pm = triangulate(rig, corr, method=opts.method, channel=opts.channel,
+                     min_angle_deg=opts.min_angle_deg)
     for c in corrections:
         if hasattr(c, "apply_points"):
             pm = c.apply_points(pm, corr, rig)
+    return corr, pm
+
+
+def reconstruct(rig: Rig, ps: PatternSet, frames, options: ReconstructOptions | None = None) -> ScanResult:
+    """Decode ``frames`` of ``ps`` and triangulate them with ``rig``."""
+    opts = options or ReconstructOptions()
+    if (ps.width, ps.height) != (rig.projector.width, rig.projector.height):
+        raise ValueError(f"pattern set is for a {ps.width}x{ps.height} projector but the rig "
+                         f"projector is {rig.projector.width}x{rig.projector.height}")
+    corr, pm = measure(rig, decode(ps, frames, opts.decode), opts)
     return ScanResult(points=pm.points, valid=pm.valid, corr=corr, texture=corr.mean)

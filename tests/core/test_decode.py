@@ -66,9 +66,11 @@ def test_wrong_orders_are_masked_not_emitted():
     ps = make_preset("multifreq", 1024, 768)
     fr = capture(ps, U, V, sigma=0.5)
     fr = {k: v.copy() for k, v in fr.items()}
-    # corrupt the middle level in a patch: coarse estimate off by ~half a fine period
+    # corrupt the middle level (period 128 px) in a patch by ~52 projector px (9 camera px):
+    # more than refine_tol of that period from the coarse estimate, so it must be caught
+    # there, or the finest level would pick a wrong but self-consistent order
     for k in ("u1_s0", "u1_s1", "u1_s2", "u1_s3"):
-        fr[k][40:44, 40:44] = np.roll(fr[k], 3, axis=1)[40:44, 40:44]
+        fr[k][40:44, 40:44] = np.roll(fr[k], 9, axis=1)[40:44, 40:44]
     c = decode(ps, fr)
     good = c.valid & (np.abs(c.u - U) < 0.5)
     assert (c.valid == good).all()          # every emitted pixel is right
@@ -108,3 +110,10 @@ def test_angled_channel_decodes_the_rotated_coordinate():
     s = U * math.cos(a) + V * math.sin(a)
     assert c.angles["u"] == ang
     assert c.coverage > 0.99 and np.nanmax(np.abs(c.u - s)) < 0.2
+
+
+def test_correspondence_records_each_channels_finest_set():
+    ps = make_preset("multifreq-xy", 1024, 768, steps=5)
+    c = decode(ps, capture(ps, U, V))
+    assert c.periods == {"u": 1024 / 64, "v": 768 / 64}
+    assert c.channel_steps == {"u": 5, "v": 5}

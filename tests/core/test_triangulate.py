@@ -96,3 +96,20 @@ def test_rig_file_contract_round_trip(tmp_path):
     d["extrinsics"]["R"] = [[1, 0, 0], [0, 1, 0], [0, 0, 2]]
     with pytest.raises(ValueError, match="not a rotation"):
         Rig.from_dict(d)
+
+
+def test_ill_conditioned_fringe_angles_are_dropped():
+    """Fringes nearly along the epipolar lines (the pessimal angle of eq. 19) meet the rays
+    at grazing angles; those points are invalid instead of wildly wrong."""
+    rig = make_rig((0, 0, 0, 0, 0))
+    X = plane_points(rig)
+    uv = rig.projector.project(rig.to_projector(X))
+    # the epipolar direction in the projector image near its centre
+    e = rig.projector.project(rig.to_projector(X[60, 80] * 1.02)) - uv[60, 80]
+    pessimal = math.degrees(math.atan2(e[1], e[0])) + 90.0
+    a = math.radians(pessimal)
+    s = math.cos(a) * uv[..., 0] + math.sin(a) * uv[..., 1]
+    Y = triangulate_coordinate(rig, s, pessimal, min_angle_deg=1.0)
+    assert np.isnan(Y[..., 2]).mean() > 0.9
+    good = triangulate_coordinate(rig, uv[..., 0], 0.0, min_angle_deg=1.0)
+    assert np.isfinite(good[..., 2]).all()

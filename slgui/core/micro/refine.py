@@ -74,12 +74,18 @@ class JointResult:
 def refine_joint(grid_xy: np.ndarray, stage: np.ndarray, cam_uv: np.ndarray, proj_uv: np.ndarray,
                  camera: MicroscopeModel, projector: MicroscopeModel,
                  stage_axis=(0.0, 0.0, 1.0), refine_axis: bool = True, refine_k1: bool = True,
-                 refine_sx: bool = True, refine_pp: bool = True, loss: str = "linear",
-                 f_scale: float = 1.0, max_nfev: int = 200) -> JointResult:
+                 refine_sx: bool = True, refine_pp: bool = True, pp_weight: float = 0.01,
+                 loss: str = "linear", f_scale: float = 1.0, max_nfev: int = 200) -> JointResult:
     """Minimise eq. 49 over both devices (and the stage direction); see module docstring.
 
     ``proj_uv`` may hold NaN rows (dots without a projector correspondence).
     ``refine_pp=False`` holds both principal points at their start values.
+
+    ``pp_weight`` adds a weak prior pulling each principal point to its sensor centre
+    (residual ``pp_weight * (u0 - c_x)`` in px: 100 px off costs as much as one point 1 px
+    off). Over a microscope's few-degree field the principal point is nearly unobservable
+    (it trades against the pose); without the prior it wanders by hundreds of pixels and
+    tilts the camera frame by degrees, with no change of the reprojection error.
     """
     xy = np.asarray(grid_xy, np.float64)
     s = np.asarray(stage, np.float64).ravel()
@@ -119,7 +125,9 @@ def refine_joint(grid_xy: np.ndarray, stage: np.ndarray, cam_uv: np.ndarray, pro
         Xw = world_points(xy, s, stage_axis_from_angles(*full[2 * _NP:]))
         rc = (cm.project(Xw[cam_ok]) - cu[cam_ok]).ravel()
         rp = (pm.project(Xw[proj_ok]) - pu[proj_ok]).ravel()
-        r = np.r_[rc, rp]
+        prior = pp_weight * np.array([cm.u0 - (cm.width - 1) / 2.0, cm.v0 - (cm.height - 1) / 2.0,
+                                      pm.u0 - (pm.width - 1) / 2.0, pm.v0 - (pm.height - 1) / 2.0])
+        r = np.r_[rc, rp, prior]
         return np.where(np.isfinite(r), r, 1e6)
 
     p0 = full0[free]

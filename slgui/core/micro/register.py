@@ -201,6 +201,23 @@ def icp_point_to_plane(src: np.ndarray, dst: np.ndarray, dst_normals: np.ndarray
     return Registration(transform=T, rms=rms, pairs=kept, iterations=it, init=T0)
 
 
+def _translation_from_shift(Pp, Vp, Pk, Vk, shift_px) -> np.ndarray:
+    """3-D translation taking segment k onto segment k-1 given the image shift of the
+    part: median of ``P_prev(p - shift) - P_k(p)`` over the overlap (frame independent:
+    in a camera frame tilted against the image axes a lateral move has a z part too)."""
+    H, W = Vk.shape
+    dx, dy = (int(round(v)) for v in shift_px)
+    ys, xs = np.nonzero(Vk)
+    yp, xp = ys - dy, xs - dx
+    ok = (yp >= 0) & (yp < H) & (xp >= 0) & (xp < W)
+    ys, xs, yp, xp = ys[ok], xs[ok], yp[ok], xp[ok]
+    ok = Vp[yp, xp]
+    if ok.sum() < 50:
+        raise ValueError("the matched segments share fewer than 50 valid pixels")
+    d = Pp[yp[ok], xp[ok]] - Pk[ys[ok], xs[ok]]
+    return np.median(d, axis=0)
+
+
 def register_segments(clouds: list[tuple[np.ndarray, np.ndarray]], mm_per_px: float,
                       nominal: list | None = None, textures: list[np.ndarray] | None = None,
                       init: str = "relief", search: float = 0.06, **icp_kw) -> list[Registration]:
@@ -239,11 +256,12 @@ def register_segments(clouds: list[tuple[np.ndarray, np.ndarray]], mm_per_px: fl
                 a = np.asarray(textures[k - 1], np.float32)
                 b = np.asarray(textures[k], np.float32)
             if guess is None:
-                guess, _ = phase_correlation_offset(a, b, mm_per_px)
+                flat = (lambda im: np.linalg.norm(im, axis=-1) if im.ndim == 3 else im)
+                guess, _ = phase_correlation_offset(flat(a), flat(b), mm_per_px)
             shift, _ = match_offset(a, b, guess / mm_per_px, int(np.ceil(search / mm_per_px)))
             guess = shift * mm_per_px
         T0 = np.eye(4)
-        T0[:2, 3] = -guess                # the part moved by +offset: bring segment k back
+        T0[:3, 3] = _translation_from_shift(Pp, Vp, Pk, Vk, guess / mm_per_px)
         normals = smooth_normals(Pp, Vp)
         reg = icp_point_to_plane(Pk[Vk], Pp[Vp], normals[Vp], init=T0, **icp_kw)
         chained = out[k - 1].transform @ reg.transform

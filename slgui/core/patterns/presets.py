@@ -28,7 +28,7 @@ def extent_for(width: int, height: int, angle_deg: float) -> float:
     xs = [0, (width - 1) * math.cos(a)]
     ys = [0, (height - 1) * math.sin(a)]
     vals = [x + y for x in xs for y in ys]
-    return max(vals) - min(vals) + 1
+    return round(max(vals) - min(vals) + 1, 9)
 
 
 def _axes(axes: Sequence[str], angle_deg: float | None) -> list[tuple[str, float]]:

@@ -283,14 +283,14 @@ class PatternSet:
         c, s = math.cos(a), math.sin(a)
         corners = [0 * c + 0 * s, (self.width - 1) * c, (self.height - 1) * s,
                    (self.width - 1) * c + (self.height - 1) * s]
-        return max(corners) - min(corners) + 1
+        return round(max(corners) - min(corners) + 1, 9)
 
     def s_origin(self, angle_deg: float) -> float:
         """Minimum of ``s`` over the projector (0 for angles in [0, 90] degrees)."""
         a = math.radians(angle_deg)
         c, s = math.cos(a), math.sin(a)
-        return min(0.0, (self.width - 1) * c, (self.height - 1) * s,
-                   (self.width - 1) * c + (self.height - 1) * s)
+        return round(min(0.0, (self.width - 1) * c, (self.height - 1) * s,
+                         (self.width - 1) * c + (self.height - 1) * s), 9)
 
     @property
     def max_level(self) -> int:

@@ -56,21 +56,30 @@ def _line_coeffs(lens: Lens, angle_deg: float, s: np.ndarray):
     return np.full_like(s, a), np.full_like(s, b), c
 
 
-def _intersect(d: np.ndarray, Rd: np.ndarray, T: np.ndarray, a, b, c) -> np.ndarray:
+def _intersect(d: np.ndarray, Rd: np.ndarray, T: np.ndarray, a, b, c,
+               min_sin: float = 0.0) -> np.ndarray:
+    """Ray ``t d`` against the projector plane ``(a, b, c) . X_proj = 0``; rays meeting the
+    plane at less than ``asin(min_sin)`` are ill-conditioned (a depth error of
+    1/sin(angle) per unit of coordinate error) and give NaN."""
     num = -(a * T[0] + b * T[1] + c * T[2])
     den = a * Rd[..., 0] + b * Rd[..., 1] + c * Rd[..., 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = num / den
-    t = np.where((np.abs(den) > 1e-12) & (t > 0), t, np.nan)
+        sin_angle = np.abs(den) / (np.sqrt(a * a + b * b + c * c) * np.linalg.norm(d, axis=-1))
+    t = np.where((sin_angle > max(min_sin, 1e-12)) & (t > 0), t, np.nan)
     return t[..., None] * d
 
 
 def triangulate_coordinate(rig: Rig, s: np.ndarray, angle_deg: float = 0.0,
-                           rays: np.ndarray | None = None, iterations: int = 3) -> np.ndarray:
+                           rays: np.ndarray | None = None, iterations: int = 3,
+                           min_angle_deg: float = 1.0) -> np.ndarray:
     """3D points (float64 ``(..., 3)``) from projector coordinate ``s`` at ``angle_deg``.
 
     ``rays`` are undistorted camera rays ``(..., 2)``; by default every camera pixel's.
+    Points whose ray meets the projector plane at less than ``min_angle_deg`` (fringes
+    nearly along the epipolar lines, e.g. the pessimal angle of eq. 19) are NaN.
     """
+    min_sin = math.sin(math.radians(min_angle_deg))
     s = np.asarray(s, dtype=np.float64)
     if rays is None:
         if s.shape != rig.camera.shape:
@@ -82,7 +91,7 @@ def triangulate_coordinate(rig: Rig, s: np.ndarray, angle_deg: float = 0.0,
     T = rig.T
     proj = rig.projector
     a, b, c = _line_coeffs(proj, angle_deg, s)
-    X = _intersect(d, Rd, T, a, b, c)
+    X = _intersect(d, Rd, T, a, b, c, min_sin)
     if not proj.has_distortion:
         return X
     ang = math.radians(angle_deg)
@@ -101,7 +110,7 @@ def triangulate_coordinate(rig: Rig, s: np.ndarray, angle_deg: float = 0.0,
         c = -(a * x0 + b * y0)
         ok = np.isfinite(o)
         Xn = _intersect(d, Rd, T, np.where(ok, a, np.nan), np.where(ok, b, np.nan),
-                        np.where(ok, c, np.nan))
+                        np.where(ok, c, np.nan), min_sin)
         X = Xn
     return X
 
@@ -136,11 +145,13 @@ def triangulate_rays(rig: Rig, u: np.ndarray, v: np.ndarray,
     return X
 
 
-def triangulate(rig: Rig, corr, method: str = "plane", channel: str | None = None) -> PointMap:
+def triangulate(rig: Rig, corr, method: str = "plane", channel: str | None = None,
+                min_angle_deg: float = 1.0) -> PointMap:
     """Point map from a :class:`~slgui.core.decode.Correspondence`.
 
     ``method="plane"`` uses one channel (``channel``, default ``u`` if decoded, else the
-    first); ``"rays"`` needs ``u`` and ``v``.
+    first) and drops ill-conditioned points (ray-plane angle below ``min_angle_deg``);
+    ``"rays"`` needs ``u`` and ``v``.
     """
     h, w = corr.shape
     if (w, h) != (rig.camera.width, rig.camera.height):
@@ -156,7 +167,7 @@ def triangulate(rig: Rig, corr, method: str = "plane", channel: str | None = Non
             raise ValueError(f"channel {name!r} was not decoded")
         valid = corr.valid.copy()
         s = np.where(valid, corr.coords[name], np.nan)
-        X = triangulate_coordinate(rig, s, corr.angles[name])
+        X = triangulate_coordinate(rig, s, corr.angles[name], min_angle_deg=min_angle_deg)
     elif method == "rays":
         if corr.u is None or corr.v is None:
             raise ValueError("ray triangulation needs both u and v channels decoded")
