@@ -145,7 +145,8 @@ def _twin(args):
         kw["jitter_px"] = float(args.jitter)
     if getattr(args, "focus_tilt", 0.0):
         kw["camera_focus_tilt"] = (0.0, float(args.focus_tilt))
-    return TwinRig.micro(camera=args.camera, seed=args.seed, **kw)
+    return TwinRig.micro(camera=args.camera, projector=getattr(args, "projector", None),
+                         seed=args.seed, **kw)
 
 
 def _specs(twin):
@@ -168,10 +169,11 @@ def _specs(twin):
 def _common_twin_args(p):
     p.add_argument("--sim", action="store_true", required=True,
                    help="run on the micro digital twin (the only source so far)")
-    p.add_argument("--camera", default="512x512", help="twin camera resolution (default 512x512; "
-                   "the thesis camera is 2048x2048)")
+    p.add_argument("--camera", default="256x256", help="twin camera resolution, same optics "
+                   "(default 256x256 for speed; the thesis camera is 2048x2048)")
+    p.add_argument("--projector", default=None, help="twin DMD resolution (default 1024x768)")
     p.add_argument("--levels", type=int, default=5, help="focus levels per position (thesis: 28)")
-    p.add_argument("--focus-step", type=float, default=0.003, help="focus step, mm (default 0.003)")
+    p.add_argument("--focus-step", type=float, default=0.004, help="focus step, mm (default 0.004)")
     p.add_argument("--focus-tilt", type=float, default=2.0,
                    help="camera focal-plane tilt, deg (the plane is never all in focus; default 2)")
     p.add_argument("--jitter", type=float, default=0.0, help="vibration jitter, projector px")
@@ -193,7 +195,7 @@ def _decode_options(twin):
     return DecodeOptions(sensor_bits=int(twin.sensor.bit_depth))
 
 
-def _calibrate_twin(args, twin, out=sys.stdout):
+def _calibrate_twin(args, twin, out=None):
     from ..core.micro import calibrate_micro, collect_reference, focus_offsets, stage_positions
     from ..sim import scenes
 
@@ -201,6 +203,8 @@ def _calibrate_twin(args, twin, out=sys.stdout):
     src = TwinStackSource(twin, scenes.make("dot-grid", micro=True))
     stages = stage_positions(args.positions, args.stage_step)
     offs = focus_offsets(args.levels, args.focus_step)
+
+    out = sys.stdout if out is None else out
 
     def progress(k, n, det):
         print(f"  plane {k + 1}/{n}: {det.n} dots"
@@ -256,3 +260,196 @@ def register(subparsers) -> None:
     p.add_argument("--stage-step", type=float, default=0.01, help="stage step, mm (thesis: 0.01)")
     p.add_argument("--max-dots", type=int, default=30, help="dots per plane (thesis: 30)")
     p.set_defaults(func=_cmd_calibrate)
+
+    _register_experiments(subparsers)
+
+
+# --------------------------------------------------------------------------- experiments
+def _save_plot(fig, path) -> None:
+    import io
+
+    from ..io.atomic import atomic_write_bytes
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plot_plane(tab, path) -> None:
+    plt = _figure()
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    s = tab.column("stage_mm")
+    ax.plot(s, tab.column("rms_z_um"), "o-", label="RMS z error")
+    ax.plot(s, tab.column("std_z_um"), "s--", label="std z error")
+    ax.set_xlabel("stage position (mm)")
+    ax.set_ylabel("z error (um)")
+    ax.set_title(f"flat plane, z error (twin); mean RMS {tab.summary['mean_rms_z_um']:.3f} um "
+                 f"(thesis hw: {tab.summary['thesis_mean_rms_z_um']} um)", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    _save_plot(fig, path)
+    plt.close(fig)
+
+
+def _plot_dots(tab, path) -> None:
+    plt = _figure()
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    s = tab.column("stage_mm")
+    ax.plot(s, tab.column("rms_x_um"), "o-", label="RMS x")
+    ax.plot(s, tab.column("rms_y_um"), "s-", label="RMS y")
+    ax.plot(s, tab.column("std_x_um"), "o:", label="std x")
+    ax.plot(s, tab.column("std_y_um"), "s:", label="std y")
+    ax.set_xlabel("stage position (mm)")
+    ax.set_ylabel("dot-centre error (um)")
+    ax.set_title(f"dot grid x/y error (twin); thesis hw: y RMS {tab.summary['thesis_rms_y_um']} um",
+                 fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    _save_plot(fig, path)
+    plt.close(fig)
+
+
+def _plot_coin(tab, path) -> None:
+    plt = _figure()
+    W = tab.extras["world"]
+    step = max(1, len(W) // 60000)
+    P = W[::step]
+    fig, ax = plt.subplots(figsize=(5.2, 6.4))
+    sc = ax.scatter(P[:, 0], P[:, 1], c=P[:, 2] * 1e3, s=0.5, cmap="viridis", rasterized=True)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm, world)")
+    ax.set_ylabel("y (mm, world)")
+    ax.set_title(f"coin relief, {len(tab.rows)} segments merged ({len(W)} points)", fontsize=9)
+    fig.colorbar(sc, ax=ax, label="z (um)")
+    _save_plot(fig, path)
+    plt.close(fig)
+
+
+def _experiment_rig(args, twin):
+    from ..io.rigfile import load_rig
+
+    if args.rig:
+        rig = load_rig(args.rig)
+        if "microscope" not in rig.extra or "camera" not in rig.extra["microscope"] \
+                or "R" not in rig.extra["microscope"]["camera"]:
+            raise ValueError(f"{args.rig}: not a micro calibration (run 'slgui calibrate-micro')")
+        if rig.camera.shape != twin.camera_shape:
+            raise ValueError(f"{args.rig}: camera is {rig.camera.width}x{rig.camera.height}, the twin "
+                             f"{twin.camera_shape[1]}x{twin.camera_shape[0]} (use the same --camera)")
+        return rig
+    print("no --rig given: calibrating the twin first (thesis 6.2)")
+    cal, _ = _calibrate_twin(args, twin)
+    print(cal.summary())
+    return cal.rig()
+
+
+def _check_plot_path(path) -> Path:
+    p = Path(path)
+    if p.suffix.lower() != ".png":
+        raise ValueError(f"plot must be a .png file, got {p.name}")
+    if not p.parent.exists():
+        raise FileNotFoundError(f"output folder does not exist: {p.parent}")
+    return p
+
+
+def _cmd_plane(args) -> int:
+    from ..core.micro import focus_offsets, stage_positions
+    from ..core.micro.experiments import plane_experiment
+    from ..sim import scenes
+
+    plot = _check_plot_path(args.plot)
+    twin = _twin(args)
+    rig = _experiment_rig(args, twin)
+    src = TwinStackSource(twin, scenes.make("dot-grid", micro=True))
+    ps = _pattern_set(args.measure_preset, twin)
+    tab = plane_experiment(src, rig, ps, stage_positions(args.steps, args.step),
+                           focus_offsets(args.levels, args.focus_step), _decode_options(twin))
+    print(tab.format())
+    _plot_plane(tab, plot)
+    print(f"plot -> {plot}")
+    return 0
+
+
+def _cmd_dots(args) -> int:
+    from ..core.micro import focus_offsets, stage_positions
+    from ..core.micro.experiments import dot_xy_experiment
+    from ..sim import scenes
+
+    plot = _check_plot_path(args.plot)
+    twin = _twin(args)
+    rig = _experiment_rig(args, twin)
+    src = TwinStackSource(twin, scenes.make("dot-grid", micro=True))
+    ps = _pattern_set(args.preset, twin)
+    tab = dot_xy_experiment(src, rig, ps, stage_positions(args.steps, args.step),
+                            focus_offsets(args.levels, args.focus_step), _decode_options(twin))
+    print(tab.format())
+    _plot_dots(tab, plot)
+    print(f"plot -> {plot}")
+    return 0
+
+
+def _cmd_coin(args) -> int:
+    from ..core.micro import focus_offsets
+    from ..core.micro.experiments import coin_experiment
+    from ..sim import scenes
+
+    plot = _check_plot_path(args.plot)
+    if args.ply and not Path(args.ply).parent.exists():
+        raise FileNotFoundError(f"output folder does not exist: {Path(args.ply).parent}")
+    twin = _twin(args)
+    rig = _experiment_rig(args, twin)
+    grid = scenes.make("dot-grid", micro=True)
+    src = TwinStackSource(twin, scenes.make("coin", micro=True), world_pose=grid.truth("board_pose"))
+    ps = _pattern_set(args.measure_preset, twin)
+    tab = coin_experiment(src, rig, ps, offsets=focus_offsets(args.levels, args.focus_step),
+                          options=_decode_options(twin), nominal_error=args.nominal_error)
+    print(tab.format())
+    _plot_coin(tab, plot)
+    print(f"plot -> {plot}")
+    if args.ply:
+        from ..io.pointcloud import write_ply
+
+        write_ply(args.ply, tab.extras["merged"])
+        print(f"merged cloud -> {args.ply}")
+    return 0
+
+
+def _register_experiments(subparsers) -> None:
+    def common(p, needs_xy=False):
+        _common_twin_args(p)
+        p.add_argument("--rig", help="micro rig file from 'slgui calibrate-micro' (same --camera); "
+                       "default: calibrate the twin first")
+        p.add_argument("--plot", required=True, help="plot PNG to write")
+        p.add_argument("--positions", type=int, default=20, help="calibration stage positions")
+        p.add_argument("--stage-step", type=float, default=0.01, help="calibration stage step, mm")
+        p.add_argument("--max-dots", type=int, default=30, help="calibration dots per plane")
+        if not needs_xy:
+            p.add_argument("--measure-preset", default="multifreq", help="measurement pattern set")
+
+    p = subparsers.add_parser("micro-plane", help="thesis 6.3.1: flat plane moved in z, z RMS/std")
+    common(p)
+    p.add_argument("--steps", type=int, default=21, help="plane positions (0 .. 0.2 mm: 21)")
+    p.add_argument("--step", type=float, default=0.01, help="plane step, mm")
+    p.set_defaults(func=_cmd_plane)
+
+    p = subparsers.add_parser("micro-dots", help="thesis 6.3.1: dot grid moved in z, x/y RMS")
+    common(p, needs_xy=True)
+    p.add_argument("--steps", type=int, default=21, help="grid positions (0 .. 0.2 mm: 21)")
+    p.add_argument("--step", type=float, default=0.01, help="grid step, mm")
+    p.set_defaults(func=_cmd_dots)
+
+    p = subparsers.add_parser("micro-coin", help="thesis 6.3.2: coin relief in 3 segments, merged")
+    common(p)
+    p.add_argument("--nominal-error", type=float, default=0.03,
+                   help="error (mm) of the part moves told to the registration")
+    p.add_argument("--ply", help="also write the merged point cloud (.ply)")
+    p.set_defaults(func=_cmd_coin)

@@ -132,8 +132,9 @@ def refine_joint(grid_xy: np.ndarray, stage: np.ndarray, cam_uv: np.ndarray, pro
 
     p0 = full0[free]
     r0 = resid(p0)
-    nc = 2 * int(cam_ok.sum())
-    init = (float(np.sqrt(np.mean(r0[:nc] ** 2) * 2)), float(np.sqrt(np.mean(r0[nc:] ** 2) * 2)))
+    nc, npj = 2 * int(cam_ok.sum()), 2 * int(proj_ok.sum())
+    init = (float(np.sqrt(np.mean(r0[:nc] ** 2) * 2)),
+            float(np.sqrt(np.mean(r0[nc:nc + npj] ** 2) * 2)))
     method = "lm" if loss == "linear" else "trf"
     kw = dict(x_scale="jac", max_nfev=max_nfev * len(p0) if method == "lm" else max_nfev)
     if method == "trf":
