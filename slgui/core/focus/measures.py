@@ -12,6 +12,7 @@ caller, see :func:`to_grey`) and return a float32 map of the same shape, larger 
 from __future__ import annotations
 
 import cv2
+import numba as nb
 import numpy as np
 
 __all__ = ["MEASURES", "focus_measure", "normalized_variance", "tenengrad",
@@ -42,19 +43,38 @@ def _box(a: np.ndarray, w: int) -> np.ndarray:
     return cv2.boxFilter(a, cv2.CV_32F, (w, w), normalize=True, borderType=cv2.BORDER_REFLECT)
 
 
+@nb.njit(parallel=True, cache=True)
+def _ratio(var_m2, m, c, floor, out):  # pragma: no cover - numba
+    """``max(m2 - m^2, 0) / max(m + c, floor)`` (``m``, ``m2``: box moments of I - c)."""
+    H, W = m.shape
+    for y in nb.prange(H):
+        for x in range(W):
+            mu = m[y, x]
+            v = var_m2[y, x] - mu * mu
+            if v < 0.0:
+                v = 0.0
+            d = mu + c
+            out[y, x] = v / (d if d > floor else floor)
+
+
 def normalized_variance(image: np.ndarray, window: int = 9, eps: float = 1e-3) -> np.ndarray:
     """Normalised grey-level local variance ``var_w(I) / mean_w(I)`` (Groen; Liu et al. 2007).
 
     Dividing by the local mean makes the measure independent of the illumination level,
-    which changes between focus slices (and between pattern frames).
+    which changes between focus slices (and between pattern frames). The window moments
+    come from ``cv2.boxFilter`` / ``cv2.sqrBoxFilter`` of the image minus its mean (no
+    float32 cancellation for 16-bit data).
     """
     w = check_window(window)
     g = _as_grey2d(image)
-    m = _box(g, w)
-    m2 = _box(g * g, w)
-    var = np.maximum(m2 - m * m, 0.0)
-    scale = max(float(np.abs(m).max()), 1.0) * eps
-    return var / np.maximum(m, scale)
+    c = float(g.mean())
+    gc = g - np.float32(c)
+    m = _box(gc, w)
+    m2 = cv2.sqrBoxFilter(gc, cv2.CV_32F, (w, w), normalize=True, borderType=cv2.BORDER_REFLECT)
+    floor = max(float(np.abs(g).max()), 1.0) * eps
+    out = np.empty(g.shape, np.float32)
+    _ratio(m2, m, np.float32(c), np.float32(floor), out)
+    return out
 
 
 def tenengrad(image: np.ndarray, window: int = 9) -> np.ndarray:
