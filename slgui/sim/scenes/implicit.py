@@ -166,6 +166,11 @@ class HeightFieldSolid(ImplicitSolid):
     must bound it; ``feature`` is the smallest lateral feature size (mm) and sets the
     march step. The footprint is a rectangle ``extent = (x0, x1, y0, y1)`` or a disc of
     ``radius`` (vertical cylindrical wall; face 1). The top surface is face 0.
+
+    Marching uses the slope bound ``L >= |grad h|`` (``slope``; by default 1.5x the
+    largest gradient on a grid finer than the features): far from the surface a step of
+    ``g / (|d_z| + L |d_xy|)`` (``g = z - h``) cannot cross it, near it the fixed feature
+    step takes over; the bracketed hit is refined to ``< 1e-10 mm``.
     """
 
     height: object = None
@@ -174,6 +179,7 @@ class HeightFieldSolid(ImplicitSolid):
     feature: float = 1.0
     extent: tuple | None = None
     radius: float | None = None
+    slope: float | None = None
 
     def __post_init__(self):
         super().__post_init__()
@@ -183,6 +189,67 @@ class HeightFieldSolid(ImplicitSolid):
             raise ValueError("height field needs exactly one of extent or radius")
         if not self.h_range[1] > self.base:
             raise ValueError("height field must rise above its base")
+        if self.slope is None:
+            lo, hi = self.bounds()
+            n = int(min(1200, max(64, math.ceil((hi[0] - lo[0]) / (self.feature / 3.0)))))
+            gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n))
+            _, hx, hy = self.height(gx.ravel(), gy.ravel())
+            object.__setattr__(self, "slope", 1.5 * float(np.sqrt(hx * hx + hy * hy).max()) + 1e-6)
+
+    def _intersect_subset(self, o, d, lo, hi):
+        """March with steps ``max(g / (|d_z| + L |d_xy|), step)``: the sphere-tracing step
+        (never crosses the surface) skips empty space, the fixed feature step bounds the
+        sampling near the surface; the first inside sample brackets the hit, which
+        :meth:`_refine` (regula falsi on the top, bisection on the wall) pins down."""
+        n_rays = len(d)
+        ta, tb = _slab(o, d, lo, hi)
+        ta, tb = self.clip(o, d, ta, tb)
+        t_out = np.full(n_rays, MISS)
+        idx = np.nonzero(ta < tb)[0]
+        L = float(self.slope)
+        step = self.march_step()
+        dn = np.sqrt(np.einsum("ij,ij->i", d, d))
+        t = ta[idx].copy()
+        t_prev = t.copy()
+        tbi = tb[idx]
+        ob, db = o[idx], d[idx]
+        rate = np.abs(db[:, 2]) + L * np.hypot(db[:, 0], db[:, 1])
+        dstep = step / dn[idx]
+        bra = ([], [], [])
+        first = True
+        for _ in range(100000):
+            if idx.size == 0:
+                break
+            p = ob + t[:, None] * db
+            x, y, z = p[:, 0], p[:, 1], p[:, 2]
+            g = z - self.height(x, y)[0]
+            ins = (g <= 0) & (z >= self.base) & self._footprint(x, y)
+            if first:
+                t_out[idx[ins]] = t[ins]          # entering through the wall below the top
+                first = False
+            elif ins.any():
+                bra[0].append(idx[ins])
+                bra[1].append(t_prev[ins])
+                bra[2].append(t[ins])
+            done = ins | (t >= tbi) | (z < self.base)
+            keep = ~done
+            idx, t, tbi, ob, db, rate, dstep, g = (idx[keep], t[keep], tbi[keep], ob[keep],
+                                                   db[keep], rate[keep], dstep[keep], g[keep])
+            t_prev = t
+            t = np.minimum(t + np.maximum(np.maximum(g, 0.0) / rate, dstep), tbi)
+        if bra[0]:
+            bi = np.concatenate(bra[0])
+            t_out[bi] = self._refine(o[bi], d[bi], np.concatenate(bra[1]),
+                                     np.concatenate(bra[2]), dn[bi])
+        normals = np.zeros((n_rays, 3))
+        face = np.zeros(n_rays, dtype=np.int8)
+        hitm = np.isfinite(t_out)
+        if hitm.any():
+            p = o[hitm] + t_out[hitm, None] * d[hitm]
+            nn, ff = self.normal(p)
+            normals[hitm] = nn
+            face[hitm] = ff
+        return t_out, normals, face
 
     def bounds(self):
         if self.radius is not None:
@@ -231,23 +298,32 @@ class HeightFieldSolid(ImplicitSolid):
                 p = ot + tt[:, None] * dt
                 return p[:, 2] - self.height(p[:, 0], p[:, 1])[0]
 
+            if not isinstance(ot, np.ndarray) or ot.strides[0] == 0:
+                ot = np.array(ot)
             fa, fb = g(a), g(b)
             side = np.zeros(a.size, np.int8)
+            act = np.arange(a.size)              # rays still converging
             for _ in range(40):
-                denom = fb - fa
-                c = np.where(denom != 0, (a * fb - b * fa) / np.where(denom != 0, denom, 1), 0.5 * (a + b))
-                c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
-                fc = g(c)
+                aa, bb, fa_, fb_ = a[act], b[act], fa[act], fb[act]
+                denom = fb_ - fa_
+                c = np.where(denom != 0, (aa * fb_ - bb * fa_) / np.where(denom != 0, denom, 1),
+                             0.5 * (aa + bb))
+                c = np.clip(c, np.minimum(aa, bb), np.maximum(aa, bb))
+                p = ot[act] + c[:, None] * dt[act]
+                fc = p[:, 2] - self.height(p[:, 0], p[:, 1])[0]
                 above = fc > 0
+                sd = side[act]
                 # Illinois: halve the stale end's value when the same side is kept twice
-                fb = np.where(above & (side == 1), 0.5 * fb, fb)
-                fa = np.where(~above & (side == -1), 0.5 * fa, fa)
-                a = np.where(above, c, a)
-                fa = np.where(above, fc, fa)
-                b = np.where(above, b, c)
-                fb = np.where(above, fb, fc)
-                side = np.where(above, 1, -1).astype(np.int8)
-                if np.max(np.abs(fc)) < 1e-12 or np.max(np.abs(b - a) * dn[top]) < _BISECT_ABS:
+                fb_ = np.where(above & (sd == 1), 0.5 * fb_, fb_)
+                fa_ = np.where(~above & (sd == -1), 0.5 * fa_, fa_)
+                a[act] = np.where(above, c, aa)
+                fa[act] = np.where(above, fc, fa_)
+                b[act] = np.where(above, bb, c)
+                fb[act] = np.where(above, fb_, fc)
+                side[act] = np.where(above, 1, -1)
+                conv = (np.abs(fc) < 1e-12) | (np.abs(b[act] - a[act]) * dn[top][act] < _BISECT_ABS)
+                act = act[~conv]
+                if act.size == 0:
                     break
             t[top] = np.where(np.abs(fa) < np.abs(fb), a, b)
         return t

@@ -15,6 +15,7 @@ import numpy as np
 from .base import FACING_CAMERA, Material, Scene, Truth, as_material, as_rotation, rotation
 from .implicit import GearSolid, HeightFieldSolid
 from .primitives import BOX_FACES, FACE_MAIN, BoxSurface, CylinderSurface, PlaneSurface, SphereSurface
+from .relief import CoinRelief
 
 __all__ = ["plane", "sphere", "step_block", "square_block", "gear", "coin", "ball_bar",
            "part_rotation"]
@@ -170,71 +171,11 @@ def gear(center=(0.0, 0.0, STANDOFF_MM), teeth=20, module=2.0, thickness=8.0, bo
                  t=np.asarray(center, float), description=f"gear z={teeth} m={module:g}")
 
 
-class CoinRelief:
-    """Seeded analytic relief ``h(x, y) = thickness + relief * r(x, y)`` with gradient.
-
-    ``r`` is a raised rim, a bead ring and a set of smooth bumps ("portrait"), combined by a
-    smooth saturation ``tanh`` so ``0 <= r < 1``. Features are no smaller than
-    ``feature = 0.04 * radius`` (bump sigmas, rim width).
-    """
-
-    def __init__(self, radius: float, thickness: float, relief: float, seed: int = 0):
-        self.radius, self.thickness, self.relief = float(radius), float(thickness), float(relief)
-        rng = np.random.default_rng(seed)
-        R = self.radius
-        k = 14
-        rr = R * 0.7 * np.sqrt(rng.uniform(0, 1, k))
-        aa = rng.uniform(0, 2 * math.pi, k)
-        self.bx, self.by = rr * np.cos(aa), rr * np.sin(aa)
-        self.bs = R * rng.uniform(0.06, 0.16, k)
-        self.ba = rng.uniform(0.35, 1.0, k) * np.where(rng.uniform(0, 1, k) < 0.25, -0.5, 1.0)
-        self.beads = 40
-        self.feature = 0.04 * R
-
-    def _terms(self, x, y):
-        R = self.radius
-        rho = np.hypot(x, y)
-        w = 0.02 * R
-        a = np.tanh((rho - 0.86 * R) / w)
-        b = np.tanh((0.95 * R - rho) / w)
-        rim = 0.25 * (1 + a) * (1 + b)
-        drim = 0.25 * ((1 - a * a) / w * (1 + b) - (1 + a) * (1 - b * b) / w)   # d/drho
-        safe = np.maximum(rho, 1e-12)
-        u = rim * 0.9
-        ux = 0.9 * drim * x / safe
-        uy = 0.9 * drim * y / safe
-        # bead ring at 0.8 R
-        th = np.arctan2(y, x)
-        sb = 0.045 * R
-        ring = np.exp(-0.5 * ((rho - 0.8 * R) / sb) ** 2)
-        cosb = np.cos(self.beads * th)
-        bead = ring * 0.5 * (1 + cosb)
-        dring = ring * (-(rho - 0.8 * R) / sb ** 2)
-        dbead_drho = dring * 0.5 * (1 + cosb)
-        dbead_dth = ring * 0.5 * (-self.beads * np.sin(self.beads * th))
-        u = u + 0.5 * bead
-        ux = ux + 0.5 * (dbead_drho * x / safe - dbead_dth * y / safe ** 2)
-        uy = uy + 0.5 * (dbead_drho * y / safe + dbead_dth * x / safe ** 2)
-        for cx, cy, s, amp in zip(self.bx, self.by, self.bs, self.ba):
-            g = amp * np.exp(-0.5 * ((x - cx) ** 2 + (y - cy) ** 2) / s ** 2)
-            u = u + g
-            ux = ux - g * (x - cx) / s ** 2
-            uy = uy - g * (y - cy) / s ** 2
-        return u, ux, uy
-
-    def __call__(self, x, y):
-        u, ux, uy = self._terms(np.asarray(x, float), np.asarray(y, float))
-        t = np.tanh(np.maximum(u, 0.0))
-        dt = np.where(u > 0, 1 - t * t, 0.0)
-        h = self.thickness + self.relief * t
-        return h, self.relief * dt * ux, self.relief * dt * uy
-
-
 def coin(center=(0.0, 0.0, STANDOFF_MM), radius=9.0, thickness=1.22, relief=0.1, seed=0,
          tilt=(0.0, 0.0), R=None, albedo=0.75, specular=0.0, shininess=50.0,
          base=True, base_albedo=0.6, material: Material | None = None) -> Scene:
     """Coin-like relief: a disc ``thickness`` thick whose face carries seeded smooth relief
-    up to ``relief`` high (default a Canadian dime: 18 mm, 1.22 mm, ~0.1 mm relief; for
+    (rim, bead ring, bumps, lettering strokes; see ``relief.CoinRelief``) up to ``relief`` high (default a Canadian dime: 18 mm, 1.22 mm, ~0.1 mm relief; for
     the micro twin use e.g. ``radius=1.2, thickness=0.2, relief=0.03`` = tens of um).
 
     Regions ``face``, ``base``; truth ``relief``, ``thickness``, ``radius`` and
