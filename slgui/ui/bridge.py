@@ -22,7 +22,8 @@ Signals (all on the GUI thread)
 ``connectedChanged(bool)``                   connected / disconnected
 ``stateChanged(RunState, object, str)``      run state, FinishReason or None, message
 ``busyChanged(bool)``                        a run (or connect) is in progress
-``progress(int, int, str)``                  frames done, frames total, label
+``progress(int, int, str)``                  frames done, frames total, label (coalesced
+                                             to <= 20 Hz; a run's last update always comes)
 ``scanFramesReady(object)``                  :class:`~slgui.engine.events.ScanFramesReady`
 ``decoded(object)``                          :class:`~slgui.core.decode.Correspondence`
 ``pointCloudReady(object, dict)``            :class:`~slgui.core.pipeline.ScanResult`, info
@@ -76,6 +77,8 @@ __all__ = ["EngineBridge", "PREVIEW_HZ"]
 log = logging.getLogger("slgui.ui.bridge")
 
 PREVIEW_HZ = 30.0
+#: Progress repaints are synchronous in Qt: at most one every PROGRESS_MS milliseconds.
+PROGRESS_MS = 50
 #: Exceptions a command may raise synchronously; they become ``error`` signals.
 _REFUSALS = (ValueError, EngineBusy, EngineClosed, FileNotFoundError, RuntimeError)
 
@@ -116,6 +119,11 @@ class EngineBridge(QObject):
         self._last_frame = None
         self._arrivals: collections.deque[float] = collections.deque()
         self._fps = 0.0
+        self._pending_progress: tuple | None = None
+        self._progress_timer = QTimer(self)
+        self._progress_timer.setSingleShot(True)
+        self._progress_timer.setInterval(PROGRESS_MS)
+        self._progress_timer.timeout.connect(self._flush_progress)
         self._incoming.connect(self._dispatch, Qt.ConnectionType.QueuedConnection)
         self._futureDone.connect(self._finish_future, Qt.ConnectionType.QueuedConnection)
         self._token = self._engine.subscribe(self._from_worker)
@@ -367,8 +375,15 @@ class EngineBridge(QObject):
             return
         self.event.emit(ev)
         if isinstance(ev, Progress):
-            self.progress.emit(ev.done, ev.total, ev.label)
-        elif isinstance(ev, StateChanged):
+            self._pending_progress = (ev.done, ev.total, ev.label)
+            if ev.total and ev.done >= ev.total:
+                self._flush_progress()
+            elif not self._progress_timer.isActive():
+                self._progress_timer.start()
+            return
+        if isinstance(ev, (RunFinished, StateChanged)):
+            self._flush_progress()       # progress never arrives after its run ended
+        if isinstance(ev, StateChanged):
             self.stateChanged.emit(ev.state, ev.reason, ev.message)
             self._set_busy(ev.state.busy)
             if ev.state in (RunState.DISCONNECTED, RunState.CLOSED):
@@ -389,6 +404,12 @@ class EngineBridge(QObject):
             self.logMessage.emit(int(ev.level), ev.message)
             if ev.level >= logging.ERROR and ev.message.startswith("preview"):
                 self.error.emit("preview", ev.message)
+
+    def _flush_progress(self) -> None:
+        self._progress_timer.stop()
+        p, self._pending_progress = self._pending_progress, None
+        if p is not None and not self._closed:
+            self.progress.emit(*p)
 
     # -- preview --------------------------------------------------------------------------
     @Slot()

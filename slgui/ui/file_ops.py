@@ -75,9 +75,11 @@ class FileOps(QObject):
             path, sc.points, sc.valid, texture=sc.texture, quality=sc.corr.quality,
             sensor_max=m.sensor_max)))
 
-    def export_report(self, path, snapshot=None, section=None, picks=None) -> bool:
-        """HTML or PDF report by suffix (``snapshot``: RGB array of the 3D view, taken on
-        the GUI thread beforehand)."""
+    def export_report(self, path, snapshot=None, section=None, picks=None,
+                      both: bool = False) -> bool:
+        """HTML or PDF report by suffix, or ``both`` (the same name with .html and .pdf);
+        ``snapshot``: RGB array of the 3D view, taken on the GUI thread beforehand. The
+        result is the list of files written."""
         m = self._need("report")
         if m is None:
             return False
@@ -90,8 +92,10 @@ class FileOps(QObject):
             from .report_content import build_report
 
             rep = build_report(m, snapshot=snapshot, section=section, picks=picks)
-            (rep.write_pdf if path.suffix.lower() == ".pdf" else rep.write_html)(path)
-            return path
+            targets = [path.with_suffix(".html"), path.with_suffix(".pdf")] if both else [path]
+            for t in targets:
+                (rep.write_pdf if t.suffix.lower() == ".pdf" else rep.write_html)(t)
+            return targets
         return self._start("report", work)
 
     # -- sessions -----------------------------------------------------------------------------

@@ -49,7 +49,8 @@ def _scrolled(w: QWidget, keep_width: bool = True) -> QScrollArea:
 
 
 class MainWindow(QMainWindow):
-    """``profile``: rig to connect at start (default: the last rig, else ``macro-twin``);
+    """``profile``: rig to connect at start — a bundled name, a .toml path or a RigProfile
+    (default: the last rig, else ``macro-twin``);
     ``connect=False`` opens disconnected. ``bridge`` may be supplied (tests)."""
 
     def __init__(self, bridge: EngineBridge | None = None, profile=None, connect: bool = True,
@@ -130,9 +131,15 @@ class MainWindow(QMainWindow):
         self._restore_settings()
         self._update_title()
         self._update_actions()
+        from ..io.profiles import RigProfile
+
+        if isinstance(profile, RigProfile):
+            if connect:
+                self.rig_panel.connect_profile(profile)
+            return
+        ident = profile or last_profile(self.settings)
+        self.rig_panel.select_profile(str(ident))
         if connect:
-            ident = profile or last_profile(self.settings)
-            self.rig_panel.select_profile(str(ident))
             if not self.rig_panel.connect_selected():
                 # a remembered rig that no longer loads: fall back to the twin
                 if profile is None and str(ident) != "macro-twin":
@@ -346,7 +353,14 @@ class MainWindow(QMainWindow):
         self.measurement = m
         self.files.measurement = m
         self.maps.set_measurement(m)
-        if self.viewer is not None:
+        if m.scan.count == 0:
+            # the maps still show why (modulation, masks); nothing to draw in 3D
+            if self.viewer is not None:
+                self.viewer.clear()
+            self.tabs.setCurrentIndex(TAB_MAPS)
+            self.report_error("scan", "the scan has no valid points: check the exposure, the "
+                                      "aim and the processing thresholds (see the Maps tab)")
+        elif self.viewer is not None:
             self.viewer.set_measurement(m)
             self.tabs.setCurrentIndex(TAB_3D)
         else:
@@ -376,12 +390,20 @@ class MainWindow(QMainWindow):
             self.files.export_cloud(p)
 
     def report_dialog(self) -> None:
-        p = self._save_path("report", "Export measurement report",
-                            "HTML report (*.html);;PDF report (*.pdf)", "report.html")
-        if p:
-            self.export_report(p)
+        start = str(Path(last_dir(self.settings, "report")) / "report.html")
+        path, flt = QFileDialog.getSaveFileName(
+            self, "Export measurement report", start,
+            "HTML and PDF (*.html);;HTML report (*.html);;PDF report (*.pdf)")
+        if not path:
+            return
+        p = Path(path)
+        both = flt.startswith("HTML and PDF")
+        if not p.suffix:
+            p = p.with_suffix(".pdf" if flt.startswith("PDF") else ".html")
+        set_last_dir(self.settings, "report", p)
+        self.export_report(p, both=both)
 
-    def export_report(self, path) -> bool:
+    def export_report(self, path, both: bool = False) -> bool:
         snap = None
         section = picks = None
         if self.viewer is not None and self.viewer.data is not None:
@@ -391,7 +413,8 @@ class MainWindow(QMainWindow):
                 self.report_error("report", f"3D snapshot failed ({e}); report without it")
             section = self.viewer.section.profile
             picks = [self.viewer.data.point_at(r, c) for r, c in self.viewer.picks]
-        return self.files.export_report(path, snapshot=snap, section=section, picks=picks)
+        return self.files.export_report(path, snapshot=snap, section=section, picks=picks,
+                                        both=both)
 
     def save_session_dialog(self) -> None:
         p = self._save_path("session", "Save scan session (a new folder)", "Session folder (*)",
@@ -431,8 +454,10 @@ class MainWindow(QMainWindow):
             path, counts = res
             msg = f"exported {counts['points']:,} points" + \
                   (f", {counts['triangles']:,} triangles" if counts.get("triangles") else "") + f" to {path}"
-        elif what in ("report", "session"):
-            msg = f"{what} written to {res}"
+        elif what == "report":
+            msg = "report written to " + ", ".join(str(p) for p in res)
+        elif what == "session":
+            msg = f"session written to {res}"
         elif what == "open":
             msg = f"opened {res.source}"
         else:
@@ -540,8 +565,11 @@ class MainWindow(QMainWindow):
         for a in (self.a_live, self.a_snap, self.a_scan):
             a.setEnabled(idle)
         self.a_cancel.setEnabled(b.is_busy)
-        for a in (self.a_save, self.a_export, self.a_report, self.a_reprocess, self.a_reprocess_rig):
+        has_pts = has_m and self.measurement.scan.count > 0
+        for a in (self.a_save, self.a_reprocess, self.a_reprocess_rig):
             a.setEnabled(has_m and not files_busy)
+        for a in (self.a_export, self.a_report):
+            a.setEnabled(has_pts and not files_busy)
         self.a_open.setEnabled(not files_busy)
 
     # ============================================================== close ====

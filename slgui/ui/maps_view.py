@@ -8,23 +8,27 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QVBoxLayout, QWidget
 from .fields import MARGIN, SPACING, combo
 from .image_canvas import ImageCanvas
 
-__all__ = ["MapsView", "scan_maps"]
+__all__ = ["MapsView", "scan_maps", "wrapped_phase"]
+
+
+def wrapped_phase(coord: np.ndarray, period: float) -> np.ndarray:
+    """Phase of the finest fringe set, wrapped to [-pi, pi), from an absolute coordinate."""
+    return (np.mod(2 * np.pi * coord / period + np.pi, 2 * np.pi) - np.pi).astype(np.float32)
 
 
 def scan_maps(scan) -> dict:
-    """``{key: (label, array, units, colormap)}`` of a ScanResult."""
+    """``{key: (label, array or zero-argument callable, units, colormap)}`` of a ScanResult
+    (derived maps are computed when first shown)."""
     corr = scan.corr
     out = {}
     for ch, c in corr.coords.items():
         out[f"coord:{ch}"] = (f"{ch} — projector coordinate", c, "px", "viridis")
         if corr.period:
-            ph = np.mod(2 * np.pi * c / corr.period + np.pi, 2 * np.pi) - np.pi
-            out[f"phase:{ch}"] = (f"{ch} — wrapped phase, finest set", ph.astype(np.float32),
-                                  "rad", "twilight")
+            out[f"phase:{ch}"] = (f"{ch} — wrapped phase, finest set",
+                                  lambda c=c: wrapped_phase(c, corr.period), "rad", "twilight")
     out["modulation"] = ("modulation B", corr.modulation, "DN", "inferno")
     out["texture"] = ("texture (mean / white)", scan.texture, "DN", None)
-    z = scan.points[..., 2]
-    out["depth"] = ("depth z", z, "mm", "viridis")
+    out["depth"] = ("depth z", lambda: scan.points[..., 2], "mm", "viridis")
     out["valid"] = ("valid points", scan.valid.astype(np.uint8), "", None)
     for name, m in (corr.masks or {}).items():
         out[f"mask:{name}"] = (f"mask — {name}", np.asarray(m).astype(np.uint8), "", None)
@@ -35,6 +39,7 @@ class MapsView(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self._maps: dict = {}
+        self._shown_key = None
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)
         lay.setSpacing(SPACING)
@@ -63,22 +68,37 @@ class MapsView(QWidget):
         self.chooser.setCurrentIndex(i if i >= 0 else 0)
         self.chooser.blockSignals(False)
         self.summary.setText(f"{m.source} · {m.scan.count:,} valid of {m.scan.valid.size:,} pixels")
-        self._show_current()
+        self._shown_key = None
+        if self.isVisible():
+            self._show_current()
+
+    def showEvent(self, ev) -> None:
+        super().showEvent(ev)
+        if self._maps and self._shown_key != self.chooser.currentData():
+            self._show_current()
 
     def show_map(self, key: str) -> None:
+        """Select map ``key`` and draw it now (even while the tab is hidden)."""
         i = self.chooser.findData(key)
         if i < 0:
             raise ValueError(f"no map {key!r} (have {', '.join(self._maps)})")
+        self.chooser.blockSignals(True)
         self.chooser.setCurrentIndex(i)
+        self.chooser.blockSignals(False)
+        self._show_current()
 
     def _show_current(self, *_a) -> None:
         key = self.chooser.currentData()
         if key not in self._maps:
             return
-        _label, arr, units, cmap = self._maps[key]
+        label, arr, units, cmap = self._maps[key]
+        if callable(arr):
+            arr = arr()
+            self._maps[key] = (label, arr, units, cmap)
         self.canvas.units = units
         self.canvas.view.setColorMap(pg_cmap(cmap))
         self.canvas.set_image(np.asarray(arr, np.float32), fit_levels=True)
+        self._shown_key = key
 
 
 def pg_cmap(name: str | None):

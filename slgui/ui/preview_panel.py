@@ -20,6 +20,7 @@ class PreviewPanel(QWidget):
         super().__init__(parent)
         self.bridge = bridge
         self.frames_shown = 0
+        self._silent = False
         self._frame = None
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)
@@ -86,12 +87,20 @@ class PreviewPanel(QWidget):
         self._update_enabled()
 
     # -- actions ---------------------------------------------------------------------------
+    def _set_live_silently(self, on: bool) -> None:
+        """Show the live state without sending a command (the engine already stopped)."""
+        self._silent = True
+        try:
+            self.live_btn.setChecked(on)
+        finally:
+            self._silent = False
+
     def _toggle_live(self, on: bool) -> None:
+        if self._silent:
+            return
         ok = self.bridge.start_preview() if on else self.bridge.stop_preview()
         if not ok:
-            self.live_btn.blockSignals(True)
-            self.live_btn.setChecked(not on)
-            self.live_btn.blockSignals(False)
+            self._set_live_silently(not on)
 
     def set_live(self, on: bool) -> None:
         self.live_btn.setChecked(on)
@@ -138,16 +147,12 @@ class PreviewPanel(QWidget):
                 self.exposure.setValue(float(e))
                 self.exposure.blockSignals(False)
         else:
-            self.live_btn.blockSignals(True)
-            self.live_btn.setChecked(False)
-            self.live_btn.blockSignals(False)
+            self._set_live_silently(False)
         self._update_enabled()
 
     def _on_error(self, source: str, message: str) -> None:
         if source == "preview":          # the engine stopped the preview (camera trouble)
-            self.live_btn.blockSignals(True)
-            self.live_btn.setChecked(False)
-            self.live_btn.blockSignals(False)
+            self._set_live_silently(False)
             self.info_label.setText(message)
 
     def _update_enabled(self) -> None:

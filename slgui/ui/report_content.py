@@ -27,7 +27,7 @@ def _geometry_figure(rig, cloud_pts: np.ndarray | None) -> Figure:
     """Top (x-z) and side (y-z) views: camera at the origin, projector centre, the part."""
     fig = Figure(figsize=(7.0, 3.2))
     C = np.zeros(3)
-    Pc = np.asarray(rig.projector_center(), float)
+    Pc = np.asarray(rig.projector_center, float)
     for k, (ax_i, name) in enumerate(((0, "x"), (1, "y"))):
         ax = fig.add_subplot(1, 2, k + 1)
         if cloud_pts is not None and len(cloud_pts):
@@ -142,8 +142,8 @@ def build_report(m, snapshot: np.ndarray | None = None, section: SectionProfile 
         hdr, tab = rig_table(m.rig)
         r.table(hdr, tab, title="Lenses (OpenCV model)")
         T = np.ravel(m.rig.T)
-        r.kv({"baseline (mm)": m.rig.baseline_mm(), "T (mm)": ", ".join(f"{t:.3f}" for t in T),
-              "projector centre (mm)": ", ".join(f"{c:.3f}" for c in m.rig.projector_center())},
+        r.kv({"baseline (mm)": m.rig.baseline_mm, "T (mm)": ", ".join(f"{t:.3f}" for t in T),
+              "projector centre (mm)": ", ".join(f"{c:.3f}" for c in m.rig.projector_center)},
              title="Extrinsics (X_proj = R X_cam + T)")
         cal = (m.rig.extra or {}).get("calibration") or {}
         if cal:

@@ -26,6 +26,20 @@ ROLE_TITLES = {"camera": "Camera", "projector": "Projector", "trigger": "Trigger
 _ERROR_SOURCES = ("connect", "disconnect", "camera", "projector", "stage", "focus", "twin", "preview")
 
 
+def profile_ident(profile) -> str:
+    """How a RigProfile is remembered: its bundled name, else its file path."""
+    from ..io.resources import resources_root
+
+    if profile.path is None:
+        return profile.name
+    try:
+        if profile.path.resolve().parent == (resources_root() / "profiles").resolve():
+            return profile.path.stem
+    except FileNotFoundError:
+        pass
+    return str(profile.path)
+
+
 def _profile_description(ident: str) -> str:
     try:
         return load_profile(ident).description
@@ -42,6 +56,7 @@ class RigPanel(QWidget):
         super().__init__(parent)
         self.bridge = bridge
         self._pending_id: str | None = None
+        self._pending = None
         self.connected_id: str | None = None
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)
@@ -189,22 +204,38 @@ class RigPanel(QWidget):
 
     # -- actions -----------------------------------------------------------------------------
     def connect_selected(self) -> bool:
+        return self.connect_profile(self.selected_profile())
+
+    def connect_profile(self, profile) -> bool:
+        """Connect a profile id (bundled name / .toml path) or a RigProfile object; an
+        already connected different rig is disconnected first."""
+        from ..devices.registry import check_profile
+        from ..io.profiles import RigProfile
+
         self._show_error("")
-        ident = self.selected_profile()
-        if self.bridge.is_connected:
-            if ident == self.connected_id:
-                return True
-            self._pending_id = ident
-            return self.bridge.disconnect_rig(done=lambda _r: self._connect_pending())
+        if not isinstance(profile, RigProfile):
+            try:                                  # a bad profile never costs the current rig
+                profile_obj = load_profile(profile)
+                check_profile(profile_obj)
+            except (ValueError, FileNotFoundError) as e:
+                self._show_error(f"connect: {e}")
+                return False
+        ident = profile_ident(profile) if isinstance(profile, RigProfile) else str(profile)
+        self._pending = profile
         self._pending_id = ident
-        return self.bridge.connect_profile(ident)
+        if self.bridge.is_connected:
+            if ident == self.connected_id and not isinstance(profile, RigProfile):
+                return True
+            return self.bridge.disconnect_rig(done=lambda _r: self._connect_pending())
+        return self.bridge.connect_profile(profile)
 
     def _connect_pending(self) -> None:
-        if self._pending_id:
-            self.bridge.connect_profile(self._pending_id)
+        if self._pending is not None:
+            self.bridge.connect_profile(self._pending)
 
     def disconnect(self) -> bool:
         self._pending_id = None
+        self._pending = None
         return self.bridge.disconnect_rig()
 
     def _scene_chosen(self, _i: int) -> None:
@@ -217,6 +248,7 @@ class RigPanel(QWidget):
         if on:
             self.connected_id = self._pending_id or self.selected_profile()
             self._pending_id = None
+            self._pending = None
             self._show_error("")
             prof = self.bridge.profile
             if prof is not None and prof.twin and prof.twin.get("scene"):
@@ -242,17 +274,27 @@ class RigPanel(QWidget):
         self._update_enabled()
 
     def _on_error(self, source: str, message: str) -> None:
+        if source == "run":
+            # a run failed (shown by the panel that ran it); mark the device it names
+            low = message.lower()
+            for role in CAPS_BY_ROLE:
+                if f"{role} '" in low or f"{role} \"" in low:
+                    self._mark_device(role, message)
+            return
         if source not in _ERROR_SOURCES:
             return
         self._show_error(f"{source}: {message}")
         role = source if source in CAPS_BY_ROLE else "camera" if source == "preview" else None
         if role is not None:
-            for i in range(self.tree.topLevelItemCount()):
-                it = self.tree.topLevelItem(i)
-                if it.data(0, Qt.ItemDataRole.UserRole) == role:
-                    it.setText(2, "error")
-                    it.setForeground(2, QBrush(QColor(theme.ERROR)))
-                    it.setToolTip(2, message)
+            self._mark_device(role, message)
+
+    def _mark_device(self, role: str, message: str) -> None:
+        for i in range(self.tree.topLevelItemCount()):
+            it = self.tree.topLevelItem(i)
+            if it.data(0, Qt.ItemDataRole.UserRole) == role:
+                it.setText(2, "error")
+                it.setForeground(2, QBrush(QColor(theme.ERROR)))
+                it.setToolTip(2, message)
 
     def _show_error(self, text: str) -> None:
         self.error_label.setText(text)

@@ -15,6 +15,7 @@ from ..engine.state import FinishReason
 from .fields import MARGIN, SPACING, combo, dspin, form, ispin
 from .icons import icon
 from .measurement import Measurement, ProcessOptions
+from .tasks import run_task
 
 __all__ = ["ScanPanel", "parse_list", "PRESET_PARAMS"]
 
@@ -331,13 +332,23 @@ class ScanPanel(QWidget):
         out = res.data
         try:
             m = Measurement.from_run(self.bridge.engine, res, self._patterns, self._settings)
-            po = self.process_options()
-            if po != ProcessOptions():        # the engine reconstructs with the defaults
-                m = m.reprocess(po)
         except ValueError as e:
             self._show_error(str(e))
             self.scanFailed.emit(str(e))
             return
+        po = self.process_options()
+        if po != ProcessOptions():        # the engine reconstructed with the defaults
+            self.result_label.setText("re-processing with the panel's thresholds…")
+            run_task(m.reprocess, po, done=lambda m2: self._publish(m2, out),
+                     failed=self._reprocess_failed, name="reprocess")
+            return
+        self._publish(m, out)
+
+    def _reprocess_failed(self, msg: str) -> None:
+        self._show_error(f"re-processing: {msg}")
+        self.scanFailed.emit(msg)
+
+    def _publish(self, m, out) -> None:
         self.result_label.setText(
             f"{m.scan.count:,} points ({100 * m.scan.coverage:.1f} % of the image) · "
             f"{len(out.frames)} frames in {out.duration_s:.2f} s · {out.frame_rate_hz:.1f} fps · "

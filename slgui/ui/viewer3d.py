@@ -10,6 +10,7 @@ Right-click picks a point (left drag rotates, wheel zooms, middle drag pans).
 from __future__ import annotations
 
 import logging
+import time
 
 import numpy as np
 from PySide6.QtCore import Signal
@@ -22,6 +23,7 @@ from .cloud_data import (COLOR_MODES, CloudReference, GroundTruthReference, Plan
 from .fields import MARGIN, SPACING, combo, ispin
 from .icons import icon
 from .section_plot import SectionPlot
+from .tasks import run_task
 
 __all__ = ["PointCloudViewer", "BUDGETS", "default_budget"]
 
@@ -45,11 +47,38 @@ def default_budget(renderer: str) -> int:
     """Display budget for an OpenGL renderer string (software renderers get fewer points)."""
     r = renderer.lower()
     if any(s in r for s in ("llvmpipe", "softpipe", "swrast", "software")):
-        return 250_000
+        return 150_000
     return 2_000_000
 
 
+def _prepare(data, mode: str, budget: int) -> dict:
+    """Worker thread: the displayed subset, its colours and colour range."""
+    dec = data.decimate(budget)
+    err = ""
+    try:
+        scal = data.scalars(mode, dec.rows, dec.cols)
+    except ValueError as e:
+        err, mode = str(e), "height"
+        scal = data.scalars(mode, dec.rows, dec.cols)
+    clim = None
+    finite = scal[np.isfinite(scal)]
+    if finite.size:
+        lo, hi = np.percentile(finite, [0.5, 99.5])
+        if mode == "error":
+            m = max(abs(lo), abs(hi), 1e-6)
+            lo, hi = -m, m
+        clim = (float(lo), float(hi if hi > lo else lo + 1e-6))
+    P = dec.points
+    return {"display": dec, "mode": mode, "scalars": scal, "clim": clim, "error": err,
+            "bounds": (P.min(axis=0), P.max(axis=0)) if len(P) else None}
+
+
+def _truth_reference(view) -> GroundTruthReference:
+    return GroundTruthReference(view.points, view.valid)
+
+
 class PointCloudViewer(QWidget):
+    drawn = Signal()                   # a (re)draw finished
     picked = Signal(object)            # np.ndarray (3,) mm of the full-resolution point
     measured = Signal(str)             # distance / section summary text
     errorOccurred = Signal(str)
@@ -65,6 +94,9 @@ class PointCloudViewer(QWidget):
         self.picks: list[tuple[int, int]] = []
         self._budget_auto: int | None = None
         self._actor = None
+        self._gen = 0
+        self._bounds = None
+        self.render_times: list[tuple[float, float]] = []   # (start, end) of recent renders
         self._pick_actor = None
         self._line_actor = None
         self.last_distance: float | None = None
@@ -100,7 +132,7 @@ class PointCloudViewer(QWidget):
         lay.addLayout(bar)
 
         split = QSplitter(Qt.Orientation.Horizontal)
-        self.plotter = QtInteractor(split)
+        self.plotter = QtInteractor(split, auto_update=False)   # render on demand only
         self.plotter.set_background("#20262d", top="#3b4652")
         self.plotter.add_axes(color="white")
         split.addWidget(self.plotter.interactor)
@@ -154,101 +186,129 @@ class PointCloudViewer(QWidget):
         if b:
             return int(b)
         if self._budget_auto is None:
-            try:
-                import pyvista as pv
-
-                self._budget_auto = default_budget(pv.GPUInfo().renderer)
-            except Exception as e:        # no GL info: be conservative
-                log.info("GPU info unavailable (%s): software budget", e)
-                self._budget_auto = 250_000
+            self._budget_auto = default_budget(self.gl_renderer())
         return self._budget_auto
 
+    def gl_renderer(self) -> str:
+        """The OpenGL renderer string of the view (in-process query, no subprocess)."""
+        try:
+            caps = self.plotter.ren_win.ReportCapabilities() or ""
+        except Exception as e:            # no GL context yet: be conservative
+            log.info("OpenGL capabilities unavailable: %s", e)
+            return "unknown software"
+        for line in caps.splitlines():
+            if "renderer string" in line.lower():
+                return line.split(":", 1)[-1].strip()
+        return "unknown software"
+
     def set_measurement(self, m) -> None:
+        """Show measurement ``m``: decimation and colours are computed off the GUI thread,
+        then drawn (``drawn`` is emitted)."""
         self.measurement = m
         self.data = m.cloud
+        self.display = None
         self.picks.clear()
         self.pick_table.clear()
         self.section.clear()
         self.measure_label.setText("")
-        self._set_truth_enabled()
-        if self.ref_combo.currentData() in ("plane", "sphere"):
-            self._apply_reference(self.ref_combo.currentData())
-        elif self.ref_combo.currentData() == "truth" and not self._apply_reference("truth"):
-            self.ref_combo.setCurrentIndex(0)
-        self.refresh(reset_camera=True)
+        self.info.setText(f"preparing {self.data.count:,} points…")
+        kind = self.ref_combo.currentData()
+        if kind in ("plane", "sphere", "truth"):
+            self.set_reference(kind, reset_camera=True)
+        else:
+            if kind == "file" and self.data.reference is None:
+                self.ref_combo.setCurrentIndex(0)
+            self.refresh(reset_camera=True)
 
-    def _set_truth_enabled(self) -> None:
-        i = self.ref_combo.findData("truth")
-        self.ref_combo.model().item(i).setEnabled(self._truth() is not None)
+    def clear(self) -> None:
+        """No cloud (e.g. a scan without valid points)."""
+        self._gen += 1
+        self.measurement = self.data = self.display = None
+        self.clear_picks(render=False)
+        if self._actor is not None:
+            self.plotter.remove_actor(self._actor, render=False)
+            self.plotter.remove_scalar_bar(render=False)
+            self._actor = None
+        self.info.setText("no points to show")
+        self._render()
 
     def _truth(self):
-        """Ground truth of the twin, when the current measurement came from it."""
+        """Ground truth of the twin for the current live measurement (worker thread: the
+        bench's lock may be held by the engine)."""
         b = self.bridge
         m = self.measurement
         if b is None or m is None or m.session_path is not None or b.bench is None:
-            return None
-        try:
-            view = b.bench.view()
-        except ValueError:
-            return None
+            raise ValueError("twin ground truth is only available for live scans on a twin rig")
+        view = b.bench.view()
         if view.points.shape[:2] != m.cloud.shape:
-            return None
+            raise ValueError("the twin's view does not match this scan's camera")
         return view
 
     def refresh(self, reset_camera: bool = False) -> None:
-        """(Re)draw the decimated cloud with the current colour mode."""
+        """(Re)compute the displayed subset and colours off the GUI thread, then draw."""
         if self.data is None:
             return
+        self._gen += 1
+        gen, data = self._gen, self.data
+        mode, budget = self.color_combo.currentData(), self.budget()
+        run_task(_prepare, data, mode, budget, name="viewer",
+                 done=lambda prep: self._draw(gen, data, prep, reset_camera),
+                 failed=lambda msg: self.errorOccurred.emit(f"3D view: {msg}"))
+
+    def _render(self) -> None:
+        t0 = time.monotonic()
+        self.plotter.render()
+        self.render_times.append((t0, time.monotonic()))
+        del self.render_times[:-50]
+
+    def _draw(self, gen: int, data, prep: dict, reset_camera: bool) -> None:
         import pyvista as pv
 
-        mode = self.color_combo.currentData()
-        self.display = dec = self.data.decimate(self.budget())
-        try:
-            scal = self.data.scalars(mode, dec.rows, dec.cols)
-        except ValueError as e:
-            self.errorOccurred.emit(str(e))
+        if gen != self._gen or data is not self.data:
+            return                       # a newer refresh is on its way
+        if prep["error"]:
+            self.errorOccurred.emit(prep["error"])
             self.color_combo.blockSignals(True)
-            self.color_combo.setCurrentIndex(self.color_combo.findData("height"))
+            self.color_combo.setCurrentIndex(self.color_combo.findData(prep["mode"]))
             self.color_combo.blockSignals(False)
-            mode = "height"
-            scal = self.data.scalars(mode, dec.rows, dec.cols)
+        dec, mode = prep["display"], prep["mode"]
+        self.display = dec
         cloud = pv.PolyData(dec.points)
-        cloud.point_data[mode] = scal
+        cloud.point_data["values"] = prep["scalars"]
         if self._actor is not None:
             self.plotter.remove_actor(self._actor, render=False)
-        clim = None
-        finite = scal[np.isfinite(scal)]
-        if finite.size:
-            lo, hi = np.percentile(finite, [0.5, 99.5])
-            if mode == "error":
-                m = max(abs(lo), abs(hi), 1e-6)
-                lo, hi = -m, m
-            clim = (float(lo), float(hi if hi > lo else lo + 1e-6))
+            self.plotter.remove_scalar_bar(render=False)
         self._actor = self.plotter.add_mesh(
-            cloud, scalars=mode, cmap=_CMAPS[mode], clim=clim, point_size=self.point_size.value(),
-            render_points_as_spheres=False, nan_color="#7f8a96", pickable=True,
-            scalar_bar_args={"title": _BAR_TITLES[mode], "color": "white", "fmt": "%.3g",
-                             "vertical": True, "position_x": 0.86, "position_y": 0.12,
-                             "height": 0.76, "width": 0.05, "title_font_size": 14,
-                             "label_font_size": 12}, render=False, reset_camera=False)
-        self.info.setText(f"showing {len(dec):,} of {self.data.count:,} points"
+            cloud, scalars="values", cmap=_CMAPS[mode], clim=prep["clim"],
+            point_size=self.point_size.value(), render_points_as_spheres=False,
+            nan_color="#7f8a96", pickable=True, show_scalar_bar=False, render=False,
+            reset_camera=False)
+        self.plotter.add_scalar_bar(
+            title=_BAR_TITLES[mode], mapper=self._actor.mapper, color="white", fmt="%.3g",
+            vertical=True, position_x=0.86, position_y=0.12, height=0.76, width=0.05,
+            title_font_size=14, label_font_size=12, render=False)
+        self.info.setText(f"showing {len(dec):,} of {data.count:,} points"
                           + (f" (every {dec.stride}. pixel)" if dec.stride > 1 else ""))
         if reset_camera or self.reset_view_camera:
             self.reset_view_camera = False
+            self._bounds = prep["bounds"]
             self.reset_view(render=False)
         self._draw_picks(render=False)
-        self.plotter.render()
+        self._render()
+        self.drawn.emit()
 
     def reset_view(self, render: bool = True) -> None:
         """Look along the camera's optical axis (the sensor's own view), whole cloud in view."""
-        if self.data is None:
+        if self.display is None and self._bounds is None:
             return
-        lo, hi = self.data.bounds()
-        c = (lo + hi) / 2
-        self.plotter.camera_position = [(0.0, 0.0, 0.0), tuple(c), (0.0, -1.0, 0.0)]
-        self.plotter.reset_camera(render=False)
+        lo, hi = self._bounds if self._bounds is not None else (
+            self.display.points.min(axis=0), self.display.points.max(axis=0))
+        c = (np.asarray(lo) + np.asarray(hi)) / 2
+        ren = self.plotter.renderer            # the renderer's methods never render by themselves
+        ren.camera_position = [(0.0, 0.0, 0.0), tuple(float(x) for x in c), (0.0, -1.0, 0.0)]
+        ren.reset_camera(render=False)
         if render:
-            self.plotter.render()
+            self._render()
 
     # -- colour and reference -----------------------------------------------------------------------
     def set_color_mode(self, mode: str) -> None:
@@ -260,9 +320,8 @@ class PointCloudViewer(QWidget):
     def _color_changed(self, _i: int) -> None:
         if self.color_combo.currentData() == "error" and self.data is not None \
                 and self.data.reference is None:
-            if not self._apply_reference("plane"):
-                return
-            self.ref_combo.setCurrentIndex(self.ref_combo.findData("plane"))
+            self.set_reference("plane")          # error colours need a reference
+            return
         self.refresh()
 
     def _ref_chosen(self, _i: int) -> None:
@@ -274,45 +333,51 @@ class PointCloudViewer(QWidget):
             if not path:
                 self.ref_combo.setCurrentIndex(0)
                 return
-        if self.set_reference(kind, path) and kind != "none":
-            self.set_color_mode("error")
+        self.set_reference(kind, path)
 
-    def set_reference(self, kind: str, path=None) -> bool:
-        i = self.ref_combo.findData(kind)
-        if i >= 0:
-            self.ref_combo.setCurrentIndex(i)
-        ok = self._apply_reference(kind, path)
-        if ok:
-            if kind == "none" and self.color_combo.currentData() == "error":
-                self.set_color_mode("height")
-            else:
-                self.refresh()
-        return ok
-
-    def _apply_reference(self, kind: str, path=None) -> bool:
+    def set_reference(self, kind: str, path=None, reset_camera: bool = False) -> bool:
+        """Use a reference for the error colours: ``none``, ``plane``, ``sphere`` (fitted
+        to the scan), ``file`` (``path``: .ply/.stl) or ``truth`` (twin ground truth).
+        Fitting runs off the GUI thread; the view then switches to error colours."""
         if self.data is None:
             return False
-        try:
-            if kind == "none":
-                self.data.reference = None
-            elif kind == "plane":
-                self.data.reference = PlaneReference.fit_to(self.data)
-            elif kind == "sphere":
-                self.data.reference = SphereReference.fit_to(self.data)
-            elif kind == "file":
-                self.data.reference = CloudReference.from_file(path)
-            elif kind == "truth":
-                view = self._truth()
-                if view is None:
-                    raise ValueError("twin ground truth is only available for live scans on a twin rig")
-                self.data.reference = GroundTruthReference(view.points, view.valid)
-            else:
-                raise ValueError(f"unknown reference {kind!r}")
-        except (ValueError, OSError) as e:
-            self.errorOccurred.emit(f"reference: {e}")
-            self.ref_combo.setCurrentIndex(0)
-            self.data.reference = None
+        i = self.ref_combo.findData(kind)
+        if i < 0:
+            self.errorOccurred.emit(f"reference: unknown reference {kind!r}")
             return False
+        self.ref_combo.setCurrentIndex(i)
+        if kind == "none":
+            self.data.reference = None
+            if self.color_combo.currentData() == "error":
+                self.color_combo.blockSignals(True)
+                self.color_combo.setCurrentIndex(self.color_combo.findData("height"))
+                self.color_combo.blockSignals(False)
+            self.refresh(reset_camera)
+            return True
+        data = self.data
+        build = {"plane": lambda: PlaneReference.fit_to(data),
+                 "sphere": lambda: SphereReference.fit_to(data),
+                 "file": lambda: CloudReference.from_file(path),
+                 "truth": lambda: _truth_reference(self._truth())}[kind]
+
+        def done(ref):
+            if data is not self.data:
+                return
+            data.reference = ref
+            if self.color_combo.currentData() != "error":
+                self.color_combo.blockSignals(True)
+                self.color_combo.setCurrentIndex(self.color_combo.findData("error"))
+                self.color_combo.blockSignals(False)
+            self.refresh(reset_camera)
+
+        def failed(msg):
+            self.errorOccurred.emit(f"reference: {msg}")
+            self.ref_combo.setCurrentIndex(0)
+            if data is self.data:
+                data.reference = None
+                self.refresh(reset_camera)
+        self.info.setText(f"fitting the {kind} reference…")
+        run_task(build, name="reference", done=done, failed=failed)
         return True
 
     # -- picking --------------------------------------------------------------------------------------
@@ -397,7 +462,7 @@ class PointCloudViewer(QWidget):
                     pv.Line(P[-2], P[-1]), color="#ffd54f", line_width=3, pickable=False,
                     reset_camera=False, render=False)
         if render:
-            self.plotter.render()
+            self._render()
 
     # -- output -----------------------------------------------------------------------------------------
     def snapshot(self, size: tuple[int, int] | None = None) -> np.ndarray:

@@ -56,3 +56,50 @@ def bridge(qtbot, macro_profile):
     assert sig.args == [True]
     yield b
     b.shutdown()
+
+
+def temp_settings(folder):
+    """A QSettings file in ``folder`` (never the user's config)."""
+    from PySide6.QtCore import QSettings
+
+    return QSettings(str(folder / "gui.ini"), QSettings.Format.IniFormat)
+
+
+def open_window(qtbot, folder, profile=None, **kw):
+    """A shown MainWindow on ``profile`` (default: small macro twin), connected."""
+    from slgui.ui.main_window import MainWindow
+
+    win = MainWindow(profile=profile if profile is not None else small_profile("macro"),
+                     settings=temp_settings(folder), **kw)
+    win.resize(1500, 900)
+    win.show()
+    qtbot.waitUntil(lambda: win.bridge.is_connected, timeout=30000)
+    return win
+
+
+def close_window(win):
+    win.close()
+    win.deleteLater()
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    win = open_window(qtbot, tmp_path)
+    yield win
+    close_window(win)
+
+
+@pytest.fixture(scope="module")
+def scanned_window(qapp, tmp_path_factory):
+    """One window per test module that has completed a step-block scan (shared state:
+    tests using it only read the scan or add to it)."""
+    from pytestqt.qtbot import QtBot
+
+    qtbot = QtBot(qapp)
+    win = open_window(qtbot, tmp_path_factory.mktemp("scanned"))
+    win.bridge.set_twin_scene("step-block")
+    assert win.scan_panel.start()
+    qtbot.waitUntil(lambda: win.measurement is not None and win.viewer.display is not None,
+                    timeout=60000)
+    yield win
+    close_window(win)

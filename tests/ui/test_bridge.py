@@ -18,7 +18,9 @@ def _ps(bridge, preset="thesis"):
 def test_scan_signals_arrive_on_gui_thread(qtbot, bridge):
     gui = QThread.currentThread()
     seen = []
+    last_progress = []
     bridge.progress.connect(lambda d, t, l: seen.append(("progress", QThread.currentThread() is gui)))
+    bridge.progress.connect(lambda d, t, l: last_progress.append((d, t)))
     bridge.pointCloudReady.connect(lambda r, i: seen.append(("cloud", QThread.currentThread() is gui)))
     results = []
     with qtbot.waitSignal(bridge.runFinished, timeout=30000):
@@ -27,7 +29,9 @@ def test_scan_signals_arrive_on_gui_thread(qtbot, bridge):
     qtbot.waitUntil(lambda: bool(results), timeout=5000)
     assert results[0].ok and results[0].data.result.count > 1000
     assert ("cloud", True) in seen and all(ok for _, ok in seen)
-    assert sum(1 for k, _ in seen if k == "progress") == len(_ps(bridge).frames)
+    n = sum(1 for k, _ in seen if k == "progress")      # coalesced, the last one always comes
+    assert 1 <= n <= len(_ps(bridge).frames)
+    assert last_progress[-1][0] == last_progress[-1][1] == len(_ps(bridge).frames)
     qtbot.waitUntil(lambda: not bridge.is_busy, timeout=5000)
 
 
