@@ -1,7 +1,6 @@
 """Small twins shared by the sim tests (fast: 160x120 .. 320x240 cameras)."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from slgui.sim import TwinRig

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from slgui.sim import TwinRig, scenes
 from slgui.sim.optics import blur_sigma_object, diffraction_coc
