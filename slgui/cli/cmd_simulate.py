@@ -59,8 +59,6 @@ def run(args: argparse.Namespace) -> int:
 def _twin_for(base, rig, seed):
     """A twin with the optics/sensor model of a profile and ``rig`` as its true geometry
     (focus models keep the profile's working distances)."""
-    from dataclasses import replace
-
     twin = base(camera=(rig.camera.width, rig.camera.height),
                 projector=(rig.projector.width, rig.projector.height), seed=seed)
-    return replace(twin, rig=rig)
+    return twin.with_(rig=rig)

@@ -77,12 +77,9 @@ def rolled_projector(twin, roll_deg: float):
     angle 81 degrees from the horizontal, 4.3.2); the default twin's run along them
     exactly. Rolling the projector (``X_p' = Rz X_p``) tilts them by the roll angle.
     """
-    from dataclasses import replace
-
     a = np.radians(float(roll_deg))
     Rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    rig = twin.rig.with_(R=Rz @ twin.rig.R, T=Rz @ twin.rig.T)
-    return replace(twin, rig=rig)
+    return twin.with_(rig=twin.rig.with_(R=Rz @ twin.rig.R, T=Rz @ twin.rig.T))
 
 
 @dataclass

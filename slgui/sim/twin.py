@@ -41,7 +41,7 @@ OVERRIDES = ("sensor fields: " + ", ".join(sorted(_SENSOR_KEYS)) +
              "; response: " + ", ".join(_RESPONSE_KEYS) +
              "; twin: supersample, ambient, projector_bits, projector_blur_px, camera_blur_px, "
              "projector_pixel, fill_factor, jitter_px, vignetting, stage_axis, seed, "
-             "response, sensor, camera_focus, projector_focus; "
+             "response, sensor, camera_focus, projector_focus, rig (true geometry); "
              "shortcuts: noise (False = no shot/read noise), defocus (bool, both devices), "
              "camera / projector (sizes: rescale the optics), camera_focus_tilt, "
              "projector_focus_tilt (deg about x, y), camera_na, projector_na, wavelength")
@@ -186,6 +186,10 @@ class TwinRig:
             elif k == "projector":
                 w, h = profiles.parse_size(v, "projector")
                 rig = rig.with_(projector=profiles.scale_lens(rig.projector, w, h))
+            elif k == "rig":
+                if not isinstance(v, Rig):
+                    raise ValueError(f"rig override must be a slgui.core.rig.Rig, got {type(v).__name__}")
+                rig = v                       # true geometry replaced, optics models kept
             elif k == "camera_focus":
                 cam_focus = v
             elif k == "projector_focus":
