@@ -98,8 +98,6 @@ def load_stack_dir(folder) -> tuple[list[str], list[np.ndarray]]:
 
 
 def _cmd_fuse(args) -> int:
-    import cv2
-
     from ..core.focus import align_stack, depth_from_focus, fuse_pyramid, select_focus
     from ..io.images import write_image
 
@@ -130,7 +128,6 @@ def _cmd_fuse(args) -> int:
         m = np.clip(np.rint(dm.index * scale), 0, np.iinfo(dtype).max).astype(dtype)
         write_image(args.index_map, m)
         print(f"depth-from-focus index map (0..{k - 1} scaled by {scale:g}) -> {args.index_map}")
-    del cv2
     return 0
 
 
@@ -242,7 +239,8 @@ def register(subparsers) -> None:
                               "slices (ECC), select per pixel/band the sharpest, blend.")
     p.add_argument("--stack", required=True, help="folder of the slice images (name order)")
     p.add_argument("--out", required=True, help="fused image (.png, .tif, .jpg)")
-    p.add_argument("--index-map", help="also write the depth-from-focus slice index map")
+    p.add_argument("--index-map", help="also write the depth-from-focus slice index map "
+                   "(sub-slice index scaled to the full 8/16-bit range of the file)")
     p.add_argument("--method", choices=("pyramid", "pixel"), default="pyramid",
                    help="pyramid (per band, default) or pixel (per pixel, thesis selection)")
     p.add_argument("--window", type=int, default=9, help="focus-measure window (odd px)")

@@ -42,7 +42,7 @@ def test_calibration_matches_the_twin(rig, micro_twin):
     ang = np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
     print(f"stage axis error {ang:.3f} deg (the axis is {np.degrees(np.arccos(b[2])):.3f} deg "
           f"off the grid normal)")
-    assert ang < 0.15
+    assert ang < 0.05
     # the principal point prior keeps the camera frame physical: it is the twin's to ~1 deg
     assert rotation_angle_deg(cam.R, grid_R.T) < 1.0
     # camera -> projector geometry (frame-free figures) close to the true rig

@@ -90,9 +90,11 @@ class MicroCalibration:
 
 
 def calibrate_micro(table: ReferenceTable, camera: DeviceSpec, projector: DeviceSpec,
-                    refine_axis: bool = True, refine_k1: bool = True,
+                    refine_axis: bool = True, refine_k1: bool = True, refine_sx=(True, False),
                     loss: str = "linear") -> MicroCalibration:
-    """DLT + joint LM (module docstring) from a reference table with projector points."""
+    """DLT + joint LM (module docstring) from a reference table with projector points.
+    ``refine_sx``: (camera, projector); the projector's sx stays 1 by default (thesis
+    Table 21: square DMD mirrors)."""
     X0 = table.world()
     cam_ok = np.isfinite(table.cam_uv).all(axis=1)
     proj_ok = np.isfinite(table.proj_uv).all(axis=1)
@@ -103,16 +105,22 @@ def calibrate_micro(table: ReferenceTable, camera: DeviceSpec, projector: Device
                                       camera.pixel_size, camera.f_m)
     proj0 = microscope_from_projection(Pp, axis0, projector.width, projector.height,
                                        projector.pixel_size, projector.f_m)
+    sx_free = (bool(refine_sx), bool(refine_sx)) if np.ndim(refine_sx) == 0 else tuple(map(bool, refine_sx))
+    if not sx_free[0]:
+        cam0 = cam0.with_(sx=1.0)
+    if not sx_free[1]:
+        proj0 = proj0.with_(sx=1.0)
     # The principal point is the weakest parameter of a narrow-field microscope (it trades
     # against the pose and, with distortion, against k1): refine first with it held at
     # the sensor centre (the pose absorbs the change), then release everything.
     centred = [m.with_(u0=(m.width - 1) / 2.0, v0=(m.height - 1) / 2.0) for m in (cam0, proj0)]
     stage_a = refine_joint(table.grid_xy, table.stage, table.cam_uv, table.proj_uv, *centred,
                            stage_axis=axis0, refine_axis=refine_axis, refine_k1=refine_k1,
-                           refine_pp=False, loss=loss)
+                           refine_sx=sx_free, refine_pp=False, loss=loss)
     joint = refine_joint(table.grid_xy, table.stage, table.cam_uv, table.proj_uv,
                          stage_a.camera, stage_a.projector, stage_axis=stage_a.stage_axis,
-                         refine_axis=refine_axis, refine_k1=refine_k1, loss=loss)
+                         refine_axis=refine_axis, refine_k1=refine_k1, refine_sx=sx_free,
+                         loss=loss)
     Xa = table.world(axis0)
 
     def rms(m, uv, ok):

@@ -74,12 +74,15 @@ class JointResult:
 def refine_joint(grid_xy: np.ndarray, stage: np.ndarray, cam_uv: np.ndarray, proj_uv: np.ndarray,
                  camera: MicroscopeModel, projector: MicroscopeModel,
                  stage_axis=(0.0, 0.0, 1.0), refine_axis: bool = True, refine_k1: bool = True,
-                 refine_sx: bool = True, refine_pp: bool = True, pp_weight: float = 0.01,
+                 refine_sx=(True, False), refine_pp: bool = True, pp_weight: float = 0.01,
                  loss: str = "linear", f_scale: float = 1.0, max_nfev: int = 200) -> JointResult:
     """Minimise eq. 49 over both devices (and the stage direction); see module docstring.
 
     ``proj_uv`` may hold NaN rows (dots without a projector correspondence).
-    ``refine_pp=False`` holds both principal points at their start values.
+    ``refine_sx``: per device (camera, projector) whether the scale factor sx is free; the
+    thesis refines the camera's (frame-grabber timing, Tsai) and keeps the DMD's at 1
+    (square mirrors; Table 21), which also removes a trade between the projector's sx and
+    the stage axis. ``refine_pp=False`` holds both principal points at their start values.
 
     ``pp_weight`` adds a weak prior pulling each principal point to its sensor centre
     (residual ``pp_weight * (u0 - c_x)`` in px: 100 px off costs as much as one point 1 px
@@ -106,10 +109,11 @@ def refine_joint(grid_xy: np.ndarray, stage: np.ndarray, cam_uv: np.ndarray, pro
     ang0 = a0[:2] / a0[2]
 
     free = np.ones(2 * _NP + 2, bool)
-    for off in (0, _NP):
+    sx_free = (bool(refine_sx), bool(refine_sx)) if np.ndim(refine_sx) == 0 else tuple(map(bool, refine_sx))
+    for off, sxf in zip((0, _NP), sx_free):
         free[off + 1] = free[off + 2] = refine_pp
         free[off + 3] = refine_k1
-        free[off + 4] = refine_sx
+        free[off + 4] = sxf
     free[2 * _NP:] = refine_axis
     full0 = np.r_[_pack(camera), _pack(projector), ang0]
 
