@@ -129,11 +129,15 @@ class ImageCanvas(QWidget):
             self.set_image(self._image)
 
     # -- overlays ------------------------------------------------------------------------
-    def set_saturation_level(self, level: float | None) -> None:
-        """Overlay pixels at/above ``level`` (None: no overlay)."""
+    def set_saturation_level(self, level: float | None, redraw: bool = True) -> None:
+        """Overlay pixels at/above ``level`` (None: no overlay); ``redraw=False`` when a
+        new image follows anyway."""
+        changed = level != self._sat_level
         self._sat_level = level
         self.sat_item.setVisible(level is not None)
-        self._update_saturation()
+        if redraw and changed:
+            self._update_saturation()
+            self._emit_roi()
 
     def _update_saturation(self) -> None:
         if self._sat_level is None or self._image is None or self._image.ndim != 2:

@@ -118,8 +118,8 @@ class PreviewPanel(QWidget):
         self._frame = frame
         if not self.isVisible():
             return
+        self._update_overlay(redraw=False)
         self.canvas.set_image(frame.image)
-        self._update_overlay()
         self.frames_shown += 1
         h, w = frame.image.shape[:2]
         self.info_label.setText(f"#{frame.frame_id}  {w}×{h}  {frame.bit_depth}-bit  "
@@ -130,12 +130,12 @@ class PreviewPanel(QWidget):
         if self._frame is not None and self.canvas.image is not self._frame.image:
             self.on_frame(self._frame)
 
-    def _update_overlay(self, *_a) -> None:
+    def _update_overlay(self, *_a, redraw: bool = True) -> None:
         f = self._frame
         if self.sat_check.isChecked() and f is not None:
-            self.canvas.set_saturation_level(saturation_level(f.bit_depth))
+            self.canvas.set_saturation_level(saturation_level(f.bit_depth), redraw)
         else:
-            self.canvas.set_saturation_level(None)
+            self.canvas.set_saturation_level(None, redraw)
 
     # -- state --------------------------------------------------------------------------------
     def _on_connected(self, on: bool) -> None:

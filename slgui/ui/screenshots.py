@@ -39,8 +39,9 @@ def _screen_grab(widget):
     return screen.grabWindow(0, top.x(), top.y(), widget.width(), widget.height())
 
 
-def take_screenshots(out: Path, profile: str = "macro-twin", scene: str = "step-block",
+def take_screenshots(out: Path, profile="macro-twin", scene: str = "step-block",
                      size=(1880, 1020), log=print) -> list[Path]:
+    """Render the screenshots into ``out``; ``profile``: name, .toml path or RigProfile."""
     from PySide6.QtWidgets import QApplication
 
     from .theme import apply_theme
@@ -61,7 +62,9 @@ def take_screenshots(out: Path, profile: str = "macro-twin", scene: str = "step-
         written.append(p)
         log(f"  {p.name}: {what}")
 
-    win = MainWindow(profile=profile)
+    from .settings import app_settings
+
+    win = MainWindow(profile=profile, settings=app_settings())
     win.resize(*size)
     win.show()
     b = win.bridge
