@@ -12,7 +12,6 @@ micro library's :class:`~slgui.core.micro.acquire.StackSource` contract.
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -69,14 +68,15 @@ class TwinStackSource:
 
 
 # --------------------------------------------------------------------------- fuse
-def load_stack_dir(folder) -> tuple[list[str], list[np.ndarray]]:
-    """Images of a stack folder in name order (colour kept); errors name the problem."""
+def load_stack_dir(folder, pattern: str = "*") -> tuple[list[str], list[np.ndarray]]:
+    """Images of a stack folder matching ``pattern`` in name order (colour kept); errors
+    name the problem."""
     import cv2
 
     folder = Path(folder)
     if not folder.is_dir():
         raise ValueError(f"stack folder not found: {folder}")
-    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+    files = sorted(p for p in folder.glob(pattern) if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
     if len(files) < 2:
         raise ValueError(f"focus stack in {folder} needs at least 2 images, found {len(files)}")
     imgs = []
@@ -106,7 +106,7 @@ def _cmd_fuse(args) -> int:
         raise ValueError(f"output must be an image file ({', '.join(IMAGE_SUFFIXES)}), got {out.name}")
     if not out.parent.exists():
         raise FileNotFoundError(f"output folder does not exist: {out.parent}")
-    names, imgs = load_stack_dir(args.stack)
+    names, imgs = load_stack_dir(args.stack, args.glob)
     stack = np.stack(imgs)
     valid = None
     if not args.no_align:
@@ -177,6 +177,17 @@ def _common_twin_args(p):
     p.add_argument("--no-noise", action="store_true", help="noise-free twin")
     p.add_argument("--preset", default="multifreq-xy", help="pattern set (needs u and v)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--grid-tolerance", type=float, default=0.0,
+                   help="dot position error of the twin's grid, mm (Edmund spec: 0.001)")
+
+
+def _grid(args):
+    from ..sim import scenes
+
+    tol = float(getattr(args, "grid_tolerance", 0.0) or 0.0)
+    if tol < 0:
+        raise ValueError(f"grid tolerance must be >= 0 mm, got {tol}")
+    return scenes.make("dot-grid", micro=True, tolerance=tol)
 
 
 def _pattern_set(name, twin):
@@ -194,10 +205,9 @@ def _decode_options(twin):
 
 def _calibrate_twin(args, twin, out=None):
     from ..core.micro import calibrate_micro, collect_reference, focus_offsets, stage_positions
-    from ..sim import scenes
 
     ps = _pattern_set(args.preset, twin)
-    src = TwinStackSource(twin, scenes.make("dot-grid", micro=True))
+    src = TwinStackSource(twin, _grid(args))
     stages = stage_positions(args.positions, args.stage_step)
     offs = focus_offsets(args.levels, args.focus_step)
 
@@ -238,6 +248,7 @@ def register(subparsers) -> None:
                               description="Focus-stack fusion (thesis Appendix A): align the "
                               "slices (ECC), select per pixel/band the sharpest, blend.")
     p.add_argument("--stack", required=True, help="folder of the slice images (name order)")
+    p.add_argument("--glob", default="*", help="only the files matching this pattern, e.g. 'pcb_*.jpg'")
     p.add_argument("--out", required=True, help="fused image (.png, .tif, .jpg)")
     p.add_argument("--index-map", help="also write the depth-from-focus slice index map "
                    "(sub-slice index scaled to the full 8/16-bit range of the file)")
@@ -362,12 +373,11 @@ def _check_plot_path(path) -> Path:
 def _cmd_plane(args) -> int:
     from ..core.micro import focus_offsets, stage_positions
     from ..core.micro.experiments import plane_experiment
-    from ..sim import scenes
 
     plot = _check_plot_path(args.plot)
     twin = _twin(args)
     rig = _experiment_rig(args, twin)
-    src = TwinStackSource(twin, scenes.make("dot-grid", micro=True))
+    src = TwinStackSource(twin, _grid(args))
     ps = _pattern_set(args.measure_preset, twin)
     tab = plane_experiment(src, rig, ps, stage_positions(args.steps, args.step),
                            focus_offsets(args.levels, args.focus_step), _decode_options(twin))
@@ -380,12 +390,11 @@ def _cmd_plane(args) -> int:
 def _cmd_dots(args) -> int:
     from ..core.micro import focus_offsets, stage_positions
     from ..core.micro.experiments import dot_xy_experiment
-    from ..sim import scenes
 
     plot = _check_plot_path(args.plot)
     twin = _twin(args)
     rig = _experiment_rig(args, twin)
-    src = TwinStackSource(twin, scenes.make("dot-grid", micro=True))
+    src = TwinStackSource(twin, _grid(args))
     ps = _pattern_set(args.preset, twin)
     tab = dot_xy_experiment(src, rig, ps, stage_positions(args.steps, args.step),
                             focus_offsets(args.levels, args.focus_step), _decode_options(twin))
@@ -405,7 +414,7 @@ def _cmd_coin(args) -> int:
         raise FileNotFoundError(f"output folder does not exist: {Path(args.ply).parent}")
     twin = _twin(args)
     rig = _experiment_rig(args, twin)
-    grid = scenes.make("dot-grid", micro=True)
+    grid = _grid(args)
     src = TwinStackSource(twin, scenes.make("coin", micro=True), world_pose=grid.truth("board_pose"))
     ps = _pattern_set(args.measure_preset, twin)
     tab = coin_experiment(src, rig, ps, offsets=focus_offsets(args.levels, args.focus_step),
