@@ -121,3 +121,11 @@ def test_experiment_commands_check_the_rig(tmp_path, capsys):
     assert rc == 2 and "not a micro calibration" in capsys.readouterr().err
     rc = main(["micro-plane", "--sim", *TWIN_ARGS, "--rig", str(path), "--plot", str(tmp_path / "p.jpg")])
     assert rc == 2 and ".png" in capsys.readouterr().err
+
+
+def test_fuse_glob_selects_the_slices(stack_dir, tmp_path, capsys):
+    d, tex, st = stack_dir
+    cv2.imwrite(str(d / "expected.png"), np.zeros((96, 128), np.uint8))   # not a slice
+    out = tmp_path / "fused.png"
+    assert main(["fuse", "--stack", str(d), "--glob", "slice_*", "--out", str(out), "--no-align"]) == 0
+    assert "fused 6 slices" in capsys.readouterr().out
