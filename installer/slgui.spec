@@ -6,13 +6,25 @@
 import os
 from PyInstaller.utils.hooks import collect_all, collect_data_files, collect_submodules
 
+import tempfile
+
 root = os.path.abspath(os.getcwd())
 datas, binaries, hidden = [], [], []
-for pkg in ("genicam", "harvesters", "pyvista", "pyvistaqt", "pyqtgraph"):
+# app/ is installed as the package slgui_app through a path mapping that PyInstaller's
+# module finder does not follow: give it a folder where app/ appears under that name
+pkgs = tempfile.mkdtemp(prefix="slgui-pyi-")
+os.symlink(os.path.join(root, "app"), os.path.join(pkgs, "slgui_app"))
+for pkg in ("genicam", "harvesters", "pyvistaqt"):
     d, b, h = collect_all(pkg)
     datas += d
     binaries += b
     hidden += h
+# pyqtgraph/pyvista: data files and code, but not their examples and notebook helpers
+# (importing those during analysis needs a display, and the app never uses them)
+skip = (".examples", ".jupyter", ".tests", ".demos")
+for pkg in ("pyqtgraph", "pyvista"):
+    datas += collect_data_files(pkg)
+    hidden += collect_submodules(pkg, filter=lambda n: not any(k in n for k in skip))
 hidden += collect_submodules("slgui") + collect_submodules("slgui_app")
 hidden += collect_submodules("vtkmodules") + ["numba", "llvmlite", "scipy.optimize", "scipy.spatial",
                                               "serial.tools.list_ports", "platformdirs", "tomli_w"]
@@ -21,7 +33,7 @@ datas += collect_data_files("matplotlib")
 
 a = Analysis(
     [os.path.join(root, "installer", "entry.py")],
-    pathex=[root],
+    pathex=[pkgs, root],
     binaries=binaries,
     datas=datas,
     hiddenimports=hidden,
