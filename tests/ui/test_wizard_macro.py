@@ -15,15 +15,23 @@ from slgui.sim import scenes
 from slgui.ui.bridge import EngineBridge
 from slgui.ui.wizard import MACRO_PAGES, CalibrationWizard, Page
 
-from .conftest import small_profile
+
+
+def _twin_profile(kind: str, camera, projector=(256, 192), **params):
+    """A bundled twin profile shrunk for fast tests (same optics, fewer pixels)."""
+    from slgui.io.profiles import load_profile
+
+    prof = load_profile(f"{kind}-twin")
+    tw = dict(prof.twin)
+    tw.pop("camera", None)
+    tw["params"] = dict(tw.get("params", {}), camera=list(camera), projector=list(projector),
+                        **params)
+    return dataclasses.replace(prof, twin=tw)
 
 
 def _profile():
     # 320x240 and 2x supersampling: corners good enough for a 0.1 % focal length
-    prof = small_profile("macro", camera=(320, 240))
-    tw = dict(prof.twin)
-    tw["params"] = dict(tw["params"], supersample=2)
-    return dataclasses.replace(prof, twin=tw)
+    return _twin_profile("macro", (320, 240), supersample=2)
 
 
 @pytest.fixture
@@ -231,9 +239,13 @@ def test_rig_check_warns_about_saturation(qtbot, wizard, cal_bridge):
 
 def test_pages_and_ids_for_the_screenshot_script(qtbot, wizard):
     assert [int(p) for p in MACRO_PAGES] == [0, 1, 2, 3, 4, 5, 6]
-    for pid in MACRO_PAGES:
-        assert wizard.page(int(pid)) is wizard.page_for(pid)
-        assert wizard.page(int(pid)).title()
+    for pid in Page:                                   # every page opens without data
+        wizard.setCurrentId(int(pid))
+        assert wizard.currentId() == pid and wizard.currentPage() is wizard.page_for(pid)
+        assert wizard.currentPage().title()
+    assert wizard.page_for(Page.SAVE).banner.kind == "error"           # nothing solved
+    assert not wizard.button(wizard.WizardButton.FinishButton).isEnabled()
+    qtbot.waitUntil(lambda: not wizard.busy, timeout=30000)   # (closing while busy asks)
 
 
 def test_not_connected_blocks_the_start(qtbot):

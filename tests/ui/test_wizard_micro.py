@@ -2,20 +2,33 @@
 sweep with focus stacks -> microscope model -> verify -> saved rig file."""
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from slgui.io.rigfile import load_rig
 from slgui.ui.bridge import EngineBridge
 from slgui.ui.wizard import MICRO_PAGES, CalibrationWizard, Page
 
-from .conftest import small_profile
+
+
+def _twin_profile(kind: str, camera, projector=(256, 192), **params):
+    """A bundled twin profile shrunk for fast tests (same optics, fewer pixels)."""
+    from slgui.io.profiles import load_profile
+
+    prof = load_profile(f"{kind}-twin")
+    tw = dict(prof.twin)
+    tw.pop("camera", None)
+    tw["params"] = dict(tw.get("params", {}), camera=list(camera), projector=list(projector),
+                        **params)
+    return dataclasses.replace(prof, twin=tw)
 
 
 @pytest.fixture
 def micro_bridge(qtbot):
     b = EngineBridge()
     with qtbot.waitSignal(b.connectedChanged, timeout=20000):
-        assert b.connect_profile(small_profile("micro", camera=(256, 256)))
+        assert b.connect_profile(_twin_profile("micro", (256, 256)))
     yield b
     b.shutdown()
 

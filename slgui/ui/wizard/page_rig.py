@@ -56,6 +56,7 @@ class RigCheckPage(WizardPage):
         row.addWidget(self.view, 1)
         self.body.addLayout(row, 1)
         self.result: dict | None = None
+        self.run.hide()                       # commands, not sequences: the banner reports
         install_shortcuts(self)
 
     def initializePage(self) -> None:   # noqa: N802

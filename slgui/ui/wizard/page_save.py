@@ -34,6 +34,7 @@ class SavePage(WizardPage):
         f = form(box)
         self.name = QLineEdit()
         self.name.setToolTip("Name stored in the rig file")
+        self.name.setMinimumWidth(420)
         self.path = QLineEdit(default_rig_path())
         self.path.setToolTip("Where to write the rig file (JSON)")
         self.path.setMinimumWidth(420)
@@ -120,7 +121,8 @@ class SavePage(WizardPage):
         return True
 
     def ready(self) -> bool:
-        return not self.state.unsaved
+        """Finish once the calibration is written (Cancel closes without one)."""
+        return self.state.saved_path is not None and not self.state.unsaved
 
     def nextId(self) -> int:   # noqa: N802
         return -1

@@ -43,6 +43,7 @@ class StartPage(WizardPage):
         self.body.addWidget(self.rig_label)
         self.body.addWidget(box)
         self.body.addStretch(1)
+        self.run.hide()
         self.bridge.connectedChanged.connect(lambda _c: self.initializePage())
 
     def initializePage(self) -> None:   # noqa: N802
