@@ -100,7 +100,7 @@ def test_tab_shortcuts(qtbot, panel):
     with qtbot.waitActive(panel, timeout=5000):
         panel.activateWindow()
     panel.tabs.setFocus()
-    qtbot.keyClick(panel.tabs, Qt.Key.Key_3, Qt.KeyboardModifier.ControlModifier)
+    qtbot.keyClick(panel.tabs, Qt.Key.Key_3, Qt.KeyboardModifier.AltModifier)
     assert panel.tabs.currentIndex() == 2
-    qtbot.keyClick(panel.tabs, Qt.Key.Key_2, Qt.KeyboardModifier.ControlModifier)
+    qtbot.keyClick(panel.tabs, Qt.Key.Key_2, Qt.KeyboardModifier.AltModifier)
     assert panel.tabs.currentIndex() == 1

@@ -148,11 +148,29 @@ def test_disconnected_rig_disables_runs(qtbot, panel, bridge):
     assert not panel.measure_button.isEnabled() and not panel.drift_button.isEnabled()
 
 
-def test_keyboard_shortcut_runs_the_sweep(qtbot, panel):
+def test_keyboard_shortcut_is_scoped_to_the_panel(qtbot, bridge):
+    """Two panels in one window (as the main window's tabs) both use F8: the key runs the
+    panel holding the focus only."""
+    from PySide6.QtWidgets import QHBoxLayout, QWidget
+
+    from slgui.ui.diagnostics import VibrationPanel
+
+    win = QWidget()
+    qtbot.addWidget(win)
+    lay = QHBoxLayout(win)
+    panel, other = IntensityPanel(bridge), VibrationPanel(bridge)
+    lay.addWidget(panel)
+    lay.addWidget(other)
+    win.resize(1600, 700)
+    win.show()
     panel.step.setValue(15)
-    with qtbot.waitActive(panel, timeout=5000):
-        panel.activateWindow()
+    panel.roi.setValue(40)
+    started = []
+    other.trials.run.runningChanged.connect(started.append)
+    with qtbot.waitActive(win, timeout=5000):
+        win.activateWindow()
     panel.lo.setFocus()
-    qtbot.keyClick(panel.lo, Qt.Key.Key_R, Qt.KeyboardModifier.ControlModifier)
-    qtbot.waitUntil(lambda: panel.state.calibration is not None, timeout=60000)
-    assert "(Ctrl+R)" in panel.measure_button.toolTip()
+    qtbot.keyClick(panel.lo, Qt.Key.Key_F8)
+    qtbot.waitUntil(lambda: panel.state.calibration is not None, timeout=30000)
+    assert not started                                 # the vibration panel stayed idle
+    assert "(F8)" in panel.measure_button.toolTip()

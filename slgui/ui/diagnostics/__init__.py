@@ -7,9 +7,10 @@ Constructors used by the main window (and the screenshot script)::
     DesignPanel(parent=None)               # thesis eqs 8-16, 27-34, Tables 1-2
 
 Each panel is a plain ``QWidget`` (dock it or show it on its own); the window title and
-object name are set. Keyboard shortcuts are scoped to the panel (two docked panels may
-both use Ctrl+R); Esc cancels a running sequence. ``IntensityPanel.lutApplied`` carries
-the :class:`~slgui.core.patterns.IntensityLUT` the user applied.
+object name are set. Keyboard shortcuts are scoped to the panel and avoid the main
+window's: F8 runs the panel's measurement, Ctrl+Alt+S / Ctrl+Alt+O save / open its files,
+Alt+1..3 switch its tabs (Esc, the main window's, cancels any run).
+``IntensityPanel.lutApplied`` carries the :class:`~slgui.core.patterns.IntensityLUT` the user applied.
 """
 from .design_panel import DesignPanel
 from .intensity_panel import IntensityPanel

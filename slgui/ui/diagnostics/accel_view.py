@@ -21,7 +21,7 @@ _COLUMNS = ("label", "frequency (Hz)", "acceleration (m/s²)", "displacement (µ
 
 
 class AccelView(QWidget):
-    """Load a CSV (Ctrl+O), plot its spectrum, list the peaks, sum the worst case."""
+    """Load a CSV (Ctrl+Alt+O), plot its spectrum, list the peaks, sum the worst case."""
 
     analysed = Signal(object)
 
@@ -36,7 +36,7 @@ class AccelView(QWidget):
         box = QGroupBox("Accelerometer recording")
         f = form(box)
         self.load_button = button("Load CSV…", "Read an accelerometer recording: a header row "
-                                  "then numbers; first column t [s] (or give the rate)", "Ctrl+O",
+                                  "then numbers; first column t [s] (or give the rate)", "Ctrl+Alt+O",
                                   self.load)
         f.addRow(self.load_button)
         self.file_label = QLabel("no recording")

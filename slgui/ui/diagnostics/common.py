@@ -97,7 +97,7 @@ def button(text: str, tip: str = "", shortcut: str | None = None, slot=None,
            parent: QWidget | None = None) -> QPushButton:
     """A push button; ``shortcut`` (shown in the tooltip) becomes active once the owning
     panel calls :func:`install_shortcuts` -- scoped to that panel, so two docked panels
-    may both use Ctrl+R."""
+    may both use F8."""
     b = QPushButton(text, parent)
     if shortcut:
         seq = QKeySequence(shortcut)
@@ -112,7 +112,11 @@ def button(text: str, tip: str = "", shortcut: str | None = None, slot=None,
 
 def install_shortcuts(root: QWidget) -> list[QShortcut]:
     """Give every :func:`button` below ``root`` its key, active while the focus is inside
-    ``root``; a key only clicks a button that is visible and enabled."""
+    ``root``; a key only clicks a button that is visible and enabled.
+
+    The keys avoid the main window's (Ctrl+R/S/O/E, Ctrl+1..3, F5-F7, Esc): F8 runs a
+    panel's or page's measurement, Ctrl+Alt+S/O save/open its files, Alt+1..3 switch its
+    tabs. Esc stays the main window's: it cancels whatever the engine runs."""
     out = []
     for b in root.findChildren(QPushButton):
         key = b.property("slgui_shortcut")
@@ -121,13 +125,6 @@ def install_shortcuts(root: QWidget) -> list[QShortcut]:
         sc = QShortcut(QKeySequence(key), root)
         sc.setContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
         sc.activated.connect(lambda b=b: b.click() if b.isEnabled() and b.isVisible() else None)
-        out.append(sc)
-    for rc in root.findChildren(RunControl):
-        sc = QShortcut(QKeySequence(Qt.Key.Key_Escape), root)
-        sc.setContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
-        sc.setEnabled(rc.running)
-        sc.activated.connect(rc.cancel)
-        rc.runningChanged.connect(sc.setEnabled)
         out.append(sc)
     return out
 
@@ -322,8 +319,8 @@ class RunControl(QWidget):
         self.bar.setFormat("idle")
         self.bar.setValue(0)
         self.bar.setToolTip("Frames acquired by the running sequence")
-        self.cancel_button = button("Cancel", "Stop the running sequence at the next frame "
-                                    "(Esc)", None, self.cancel)
+        self.cancel_button = button("Cancel", "Stop the running sequence at the next frame",
+                                    None, self.cancel)
         self.cancel_button.setEnabled(False)
         lay.addWidget(self.bar, 1)
         lay.addWidget(self.cancel_button)

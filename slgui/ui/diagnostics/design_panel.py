@@ -28,15 +28,15 @@ class DesignPanel(QWidget):
         self.cameras = CameraSelectionView(self.banner)
         self.tabs = QTabWidget()
         for w, name, tip in ((self.triangulation, "Triangulation (eqs 8-16)",
-                              "Layout, working distances, depth and field of view (Ctrl+1)"),
+                              "Layout, working distances, depth and field of view (Alt+1)"),
                              (self.microscope, "Microscope (eqs 27, 32-34)",
-                              "De-magnification, resolution, magnification (Ctrl+2)"),
+                              "De-magnification, resolution, magnification (Alt+2)"),
                              (self.cameras, "Camera selection (eqs 28-31)",
-                              "Hardware error of candidate cameras (Ctrl+3)")):
+                              "Hardware error of candidate cameras (Alt+3)")):
             self.tabs.addTab(w, name)
             self.tabs.setTabToolTip(self.tabs.count() - 1, tip)
         for i in range(3):
-            sc = QShortcut(QKeySequence(f"Ctrl+{i + 1}"), self)
+            sc = QShortcut(QKeySequence(f"Alt+{i + 1}"), self)
             sc.activated.connect(lambda i=i: self.tabs.setCurrentIndex(i))
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)

@@ -77,7 +77,7 @@ class IntensityPanel(QWidget):
                        ("Exposure", self.exposure)):
             f.addRow(lab, w)
         self.measure_button = button("Measure response", "Run the intensity sweep and analyse "
-                                     "the response", "Ctrl+R", self.measure)
+                                     "the response", "F8", self.measure)
         f.addRow(self.measure_button)
 
         lut = QGroupBox("Linear range and LUT")
@@ -105,8 +105,8 @@ class IntensityPanel(QWidget):
         self.verify_button = button("Verify with LUT", "Re-measure the response through the "
                                     "LUT (Figs 25-26)", "Ctrl+L", self.verify)
         self.save_button = button("Save LUT…", "Write the LUT file (with the analysis)",
-                                  "Ctrl+S", self.save_lut)
-        self.load_button = button("Load LUT…", "Read a LUT file", "Ctrl+O", self.load_lut)
+                                  "Ctrl+Alt+S", self.save_lut)
+        self.load_button = button("Load LUT…", "Read a LUT file", "Ctrl+Alt+O", self.load_lut)
         self.apply_button = button("Apply to patterns", "Use this LUT for the patterns "
                                    "projected from now on", "Ctrl+Shift+A", self.apply_lut)
         row = QGridLayout()
@@ -125,7 +125,7 @@ class IntensityPanel(QWidget):
         f3.addRow("Repeats", self.repeats)
         f3.addRow("Interval", self.interval)
         self.drift_button = button("Run noise series", "Repeat the short sweep; runs "
-                                   "accumulate (Figs 27-28)", "Ctrl+D", self.start_drift)
+                                   "accumulate (Figs 27-28)", "Ctrl+T", self.start_drift)
         self.drift_reset = button("Reset", "Forget the accumulated noise series", None,
                                   self.reset_drift)
         r2 = QHBoxLayout()
@@ -176,7 +176,7 @@ class IntensityPanel(QWidget):
         self.apply_button.setEnabled(have_lut)
         self.drift_reset.setEnabled(bool(self.state.drift_curves) and idle)
         if not conn:
-            self.measure_button.setToolTip("Connect a rig first (Ctrl+R)")
+            self.measure_button.setToolTip("Connect a rig first (F8)")
 
     # -- helpers ----------------------------------------------------------------------------
     def _exposure(self) -> float | None:
@@ -221,7 +221,7 @@ class IntensityPanel(QWidget):
 
     # -- measure -------------------------------------------------------------------------------
     def measure(self) -> bool:
-        """Run the response sweep (Ctrl+R); analysis follows on a background thread."""
+        """Run the response sweep (F8); analysis follows on a background thread."""
         try:
             lv = sweep_levels(self.lo.value(), self.hi.value(), self.step.value())
             _, pmax = self._maxima() if self.bridge.devices else (0, 255)
@@ -348,7 +348,7 @@ class IntensityPanel(QWidget):
         return (lo, (lo + hi) // 2, hi)
 
     def start_drift(self) -> bool:
-        """Repeat a three-level sweep (Ctrl+D); runs accumulate into one series."""
+        """Repeat a three-level sweep (Ctrl+T); runs accumulate into one series."""
         try:
             lv = self._drift_levels()
             req = SweepRequest(commands=lv, levels=lv, roi=self.roi.value(),
@@ -405,7 +405,7 @@ class IntensityPanel(QWidget):
 
     # -- files and apply ----------------------------------------------------------------------------
     def save_lut(self, path: str | None = None) -> bool:
-        """Write the LUT file (Ctrl+S) atomically, with the analysis as metadata."""
+        """Write the LUT file (Ctrl+Alt+S) atomically, with the analysis as metadata."""
         from ...io.lutfile import save_lut
 
         if self.state.lut is None:
@@ -425,7 +425,7 @@ class IntensityPanel(QWidget):
         return True
 
     def load_lut(self, path: str | None = None) -> bool:
-        """Read a LUT file (Ctrl+O)."""
+        """Read a LUT file (Ctrl+Alt+O)."""
         from ...io.lutfile import load_lut
 
         if not path:
@@ -486,7 +486,7 @@ class IntensityPanel(QWidget):
             span_txt = f"{span:.1f} min" if span >= 1 else f"{60 * span:.0f} s"
             rows.append(("noise series", f"{len(s.drift_curves)} sweeps over {span_txt}"))
         if not rows:
-            self.summary.setText("No measurement yet. Press <b>Measure response</b> (Ctrl+R).")
+            self.summary.setText("No measurement yet. Press <b>Measure response</b> (F8).")
             return
         rows = [r for r in rows if r[0]]
         html = "".join(f"<tr><td style='color:#555;padding-right:8px'>{k}</td>"

@@ -59,7 +59,7 @@ class LineTrialsView(QWidget):
                        ("Exposure", self.exposure), ("Twin jitter ±", self.jitter)):
             f.addRow(lab, w)
         self.run_button = button("Run line test", "Project and capture the lines N times",
-                                 "Ctrl+R", self.start)
+                                 "F8", self.start)
         f.addRow(self.run_button)
         self.summary = QLabel("No trials yet.")
         self.summary.setTextFormat(Qt.TextFormat.RichText)
@@ -129,7 +129,7 @@ class LineTrialsView(QWidget):
         self.banner.note(f"twin vibration: patterns jitter by up to ±{v:g} projector px per frame")
 
     def start(self) -> bool:
-        """Run the N trials (Ctrl+R)."""
+        """Run the N trials (F8)."""
         try:
             seq = VibrationTrials(trials=self.trials.value(),
                                   column=None if self.column.value() < 0 else self.column.value(),

@@ -18,7 +18,7 @@ __all__ = ["VibrationPanel"]
 
 
 class VibrationPanel(QWidget):
-    """``VibrationPanel(bridge)``: tabs *Line test* and *Accelerometer* (Ctrl+1 / Ctrl+2)."""
+    """``VibrationPanel(bridge)``: tabs *Line test* and *Accelerometer* (Alt+1 / Alt+2)."""
 
     def __init__(self, bridge, parent: QWidget | None = None):
         super().__init__(parent)
@@ -32,13 +32,13 @@ class VibrationPanel(QWidget):
         self.tabs.addTab(self.trials, "Line test (Figs 76/83)")
         self.tabs.addTab(self.accel, "Accelerometer (eq. 35)")
         self.tabs.setTabToolTip(0, "Project a one-pixel line N times and plot where the camera "
-                                "sees it (Ctrl+1)")
+                                "sees it (Alt+1)")
         self.tabs.setTabToolTip(1, "Spectrum of an accelerometer recording, displacement and "
-                                "projector-pixel error of its peaks (Ctrl+2)")
+                                "projector-pixel error of its peaks (Alt+2)")
         from PySide6.QtGui import QKeySequence, QShortcut
 
         for i in range(2):
-            sc = QShortcut(QKeySequence(f"Ctrl+{i + 1}"), self)
+            sc = QShortcut(QKeySequence(f"Alt+{i + 1}"), self)
             sc.activated.connect(lambda i=i: self.tabs.setCurrentIndex(i))
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)

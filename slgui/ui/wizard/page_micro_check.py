@@ -51,7 +51,7 @@ class MicroCheckPage(WizardPage):
         for lab, w in (("Centre", self.centre), ("± range", self.half), ("Slices", self.steps)):
             f2.addRow(lab, w)
         self.sweep_button = button("Run focus sweep", "Capture white frames through the focus "
-                                   "range and find the best focus", "Ctrl+R", self.sweep)
+                                   "range and find the best focus", "F8", self.sweep)
         f2.addRow(self.sweep_button)
         self.focus_label = QLabel("Not measured yet.")
         self.focus_label.setTextFormat(Qt.TextFormat.RichText)

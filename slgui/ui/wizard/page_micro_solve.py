@@ -65,7 +65,7 @@ class MicroSolvePage(WizardPage):
         self.refine_k1.setChecked(True)
         left.addWidget(self.refine_axis)
         left.addWidget(self.refine_k1)
-        self.solve_button = button("Solve", "DLT + joint LM refinement", "Ctrl+R", self.solve)
+        self.solve_button = button("Solve", "DLT + joint LM refinement", "F8", self.solve)
         self.solve_button.setMinimumHeight(34)
         left.addWidget(self.solve_button)
         self.summary = QLabel("Not solved yet.")

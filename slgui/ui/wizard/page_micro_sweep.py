@@ -57,7 +57,7 @@ class MicroSweepPage(WizardPage):
                        ("Dots per plane", self.max_dots)):
             f.addRow(lab, w)
         self.sweep_button = button("Run sweep", "Capture and process every stage position",
-                                   "Ctrl+R", self.sweep)
+                                   "F8", self.sweep)
         self.sweep_button.setMinimumHeight(34)
         self.stop_button = button("Stop", "Stop after the current position", None, self.stop)
         self.summary = QLabel("No reference table yet.")

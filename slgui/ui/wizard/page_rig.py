@@ -44,7 +44,7 @@ class RigCheckPage(WizardPage):
         self.stats.setTextFormat(Qt.TextFormat.RichText)
         self.stats.setWordWrap(True)
         self.check_button = button("Check camera and projector", "Project white, take a frame, "
-                                   "blank", "Ctrl+R", self.check)
+                                   "blank", "F8", self.check)
         left = QVBoxLayout()
         left.setSpacing(SPACING)
         left.addWidget(self.table, 1)

@@ -62,7 +62,7 @@ class SolvePage(WizardPage):
                                        "thesis found a linear projector model sufficient)")
         f.addRow("Camera", self.cam_model)
         f.addRow("Projector", self.proj_model)
-        self.solve_button = button("Solve", "Run the calibration", "Ctrl+R", self.solve)
+        self.solve_button = button("Solve", "Run the calibration", "F8", self.solve)
         self.solve_button.setMinimumHeight(34)
         self.drop_button = button("Drop flagged views", "Untick the outlier views and solve "
                                   "again", "Ctrl+D", self.drop_flagged)
@@ -201,7 +201,7 @@ class SolvePage(WizardPage):
     def _toggle(self, name: str, on: bool) -> None:
         self.state.session.set_enabled(name, on)
         self.state.result = None
-        self.banner.note(f"{name} {'included' if on else 'dropped'}: solve again (Ctrl+R)")
+        self.banner.note(f"{name} {'included' if on else 'dropped'}: solve again (F8)")
         self._changed()
 
     def drop_flagged(self) -> None:

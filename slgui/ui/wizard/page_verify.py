@@ -45,7 +45,7 @@ class VerifyPage(WizardPage):
         f.addRow("Step heights (mm)", self.heights)
         f.addRow("Patterns", self.preset)
         self.scan_button = button("Scan and evaluate", "Scan the target and measure the error",
-                                  "Ctrl+R", self.scan)
+                                  "F8", self.scan)
         self.scan_button.setMinimumHeight(34)
         self.result_label = QLabel("Not verified yet (optional: Next skips).")
         self.result_label.setTextFormat(Qt.TextFormat.RichText)
