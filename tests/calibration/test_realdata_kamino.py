@@ -112,13 +112,13 @@ def test_leave_one_pose_out_spread_of_projector_K(procam, capsys):
 
 
 def test_direct_sampling_is_worse_on_pixel_gray_codes(procam):
-    """Direct sampling needs all four neighbours decoded and inherits the Gray code's
-    pixel quantisation; the local homography averages a patch (Moreno & Taubin)."""
+    """Direct sampling inherits the Gray code's pixel quantisation at each corner; the
+    local homography averages a patch (Moreno & Taubin). (With the decoder tolerating one
+    ambiguous boundary bit, both methods now reach every corner of this pose.)"""
     d, ps, _, recs = procam
     s = CalibrationSession(BoardSpec.parse("checker:9x7:75"), ps,
                            CalibrationOptions(corner_method="direct"))
     r = s.add_pose(_frames(d, 0, ps), name="capture_0")
     assert r.projector.method == "direct"
-    assert 6 <= r.n_projector < recs[0].n_projector == 63
-    assert any("no projector correspondence" in w for w in r.warnings)
+    assert recs[0].n_projector == 63 and r.n_projector >= 60
     assert r.projector_plane_rms > 1.2 * recs[0].projector_plane_rms
