@@ -66,7 +66,8 @@ def block_median(a, b=16):
     h, w = (a.shape[0] // b) * b, (a.shape[1] // b) * b
     blocks = a[:h, :w].reshape(h // b, b, w // b, b).swapaxes(1, 2).reshape(h // b, w // b, -1)
     full = np.isfinite(blocks).all(-1)
-    med = np.nanmedian(np.where(full[..., None], blocks, np.nan), axis=-1)
+    med = np.full(full.shape, np.nan)
+    med[full] = np.median(blocks[full], axis=-1)
     return med
 
 
