@@ -7,7 +7,7 @@ exports — uses the full-resolution grid, reached through the pixel of the disp
 
 Colour modes (:data:`COLOR_MODES`):
 
-``height``   signed distance above the least-squares base plane of the scan (mm)
+``height``   signed distance above the scan's dominant (base) plane (mm)
 ``depth``    camera-frame z (mm)
 ``texture``  grey texture (DN)
 ``quality``  fringe modulation of the finest phase set (DN)
@@ -260,11 +260,21 @@ class CloudData:
         return Decimated(s, rows, cols, np.ascontiguousarray(self.points[rows, cols], np.float32))
 
     def base_plane(self):
-        """Least-squares base plane (normal towards the camera), fitted once."""
+        """The dominant plane of the scan (the table or plate a part stands on), normal
+        towards the camera, fitted once: a least-squares plane refitted three times to
+        the half of the points nearest to it, so raised features do not tilt it."""
         if self._base is None:
             from ..core.evaluate.fit import fit_plane
 
-            self._base = fit_plane(_sample(self.cloud(), _FIT_SAMPLE), exclude_fraction=0.003)
+            P = _sample(self.cloud(), _FIT_SAMPLE)
+            fit = fit_plane(P)
+            for _ in range(3):
+                d = np.abs(fit.distance(P))
+                near = P[d <= np.percentile(d, 50)]
+                if len(near) < 3:
+                    break
+                fit = fit_plane(near)
+            self._base = fit
         return self._base
 
     def scalars(self, mode: str, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:

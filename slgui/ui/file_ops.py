@@ -47,7 +47,7 @@ class FileOps(QObject):
             self._end()
             self.failed.emit(what, msg)
 
-        run_task(fn, *args, done=done, failed=failed, name=what)
+        run_task(fn, *args, done=done, failed=failed, name=what, owner=self)
         return True
 
     def _end(self) -> None:

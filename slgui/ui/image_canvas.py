@@ -176,9 +176,12 @@ class ImageCanvas(QWidget):
             self.stats_label.setText("")
         else:
             u = self.units
-            self.stats_label.setText(f"ROI {s.width}×{s.height} px   mean {s.mean:.2f} {u}   "
-                                     f"std {s.std:.2f}   min {s.min:g}   max {s.max:g}"
-                                     + (f"   saturated {s.saturated}" if self._sat_level is not None else ""))
+            self.stats_label.setText(f"ROI {s.width}×{s.height}  mean {s.mean:.2f}  std {s.std:.2f}"
+                                     f"  min {s.min:g}  max {s.max:g} {u}"
+                                     + (f"  saturated {s.saturated}" if self._sat_level is not None else ""))
+            self.stats_label.setToolTip(f"ROI at ({s.x}, {s.y}) px, {s.width}×{s.height} px: "
+                                        f"mean {s.mean:.3f} {u}, std {s.std:.3f} {u}, "
+                                        f"min {s.min:g}, max {s.max:g}, saturated {s.saturated}")
         self.roiChanged.emit(s)
 
     def pixel_text(self, col: int, row: int) -> str:

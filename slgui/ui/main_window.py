@@ -110,7 +110,7 @@ class MainWindow(QMainWindow):
         self.files.finished.connect(self._file_done)
         self.files.failed.connect(lambda what, msg: self.report_error(what, msg, dialog=True))
         self.files.measurementLoaded.connect(self.set_measurement)
-        self.files.busyChanged.connect(lambda _b: self._update_actions())
+        self.files.busyChanged.connect(self._update_actions)
 
         self._build_actions()
         self._build_status_bar()
@@ -118,12 +118,12 @@ class MainWindow(QMainWindow):
         # -- wiring ---------------------------------------------------------------------------------
         b = self.bridge
         b.error.connect(self._bridge_error)
-        b.logMessage.connect(lambda lvl, msg: self.log_view.add(lvl, "engine", msg))
+        b.logMessage.connect(self._engine_log)
         b.stateChanged.connect(self._on_state)
-        b.busyChanged.connect(lambda _b: self._update_actions())
+        b.busyChanged.connect(self._update_actions)
         b.connectedChanged.connect(self._on_connected)
         b.progress.connect(self._on_progress)
-        b.fpsChanged.connect(lambda f: self.fps_label.setText(f"{f:.1f} fps"))
+        b.fpsChanged.connect(self._show_fps)
         self.scan_panel.measurementReady.connect(self.set_measurement)
         self.scan_panel.scanFailed.connect(lambda m: self.statusBar().showMessage(m, 8000))
         self.rig_panel.profileConnected.connect(self._remember_profile)
@@ -555,7 +555,13 @@ class MainWindow(QMainWindow):
             parts.append(self.measurement.source)
         self.setWindowTitle(" — ".join(parts))
 
-    def _update_actions(self) -> None:
+    def _engine_log(self, level: int, message: str) -> None:
+        self.log_view.add(level, "engine", message)
+
+    def _show_fps(self, fps: float) -> None:
+        self.fps_label.setText(f"{fps:.1f} fps")
+
+    def _update_actions(self, *_a) -> None:
         b = self.bridge
         idle = b.is_connected and not b.is_busy
         has_m = self.measurement is not None
@@ -574,11 +580,12 @@ class MainWindow(QMainWindow):
 
     # ============================================================== close ====
     def closeEvent(self, ev) -> None:
+        if self.wizard is not None and self.wizard.isVisible() and not self.wizard.close():
+            ev.ignore()                  # the wizard asked and the user kept it open
+            return
         if self.bridge.is_busy:
             self.bridge.cancel()
         self.save_settings()
-        if self.wizard is not None:
-            self.wizard.close()
         if self.docs is not None:
             self.docs.close()
         self.projector_panel.close_output_window()

@@ -136,11 +136,12 @@ class Measurement:
     def save_session(self, path, engine=None) -> Path:
         """Write raw frames + settings + calibration as a session folder (atomic).
 
-        A live scan goes through the engine (device and profile details included); an
-        opened or re-processed measurement is written from its own frames."""
+        A live scan on the still-connected rig goes through the engine (device and profile
+        details included); otherwise (opened, re-processed, rig changed since) it is
+        written from the measurement's own frames and calibration."""
         gui = {k: v for k, v in self.settings.items()}
         if self.run is not None and engine is not None and self.run.data is not None \
-                and getattr(self.run.data, "frames", None):
+                and getattr(self.run.data, "frames", None) and engine.rig is self.rig:
             return Path(engine.save_session(path, self.run, patterns=self.patterns,
                                             extra={"gui": gui}))
         from ..io.session import save_session

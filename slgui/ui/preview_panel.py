@@ -80,11 +80,14 @@ class PreviewPanel(QWidget):
         self.canvas.set_roi_visible(True)
 
         bridge.previewFrame.connect(self.on_frame)
-        bridge.fpsChanged.connect(lambda f: self.fps_label.setText(f"{f:.1f} fps"))
+        bridge.fpsChanged.connect(self._show_fps)
         bridge.connectedChanged.connect(self._on_connected)
-        bridge.busyChanged.connect(lambda _b: self._update_enabled())
+        bridge.busyChanged.connect(self._update_enabled)
         bridge.error.connect(self._on_error)
         self._update_enabled()
+
+    def _show_fps(self, fps: float) -> None:
+        self.fps_label.setText(f"{fps:.1f} fps")
 
     # -- actions ---------------------------------------------------------------------------
     def _set_live_silently(self, on: bool) -> None:
@@ -155,7 +158,7 @@ class PreviewPanel(QWidget):
             self._set_live_silently(False)
             self.info_label.setText(message)
 
-    def _update_enabled(self) -> None:
+    def _update_enabled(self, *_a) -> None:
         ok = self.bridge.is_connected and not self.bridge.is_busy
         for w in (self.live_btn, self.snap_btn, self.exposure):
             w.setEnabled(ok)

@@ -133,7 +133,7 @@ class ProjectorPanel(QWidget):
         lay.addStretch(1)
 
         bridge.connectedChanged.connect(self._on_connected)
-        bridge.busyChanged.connect(lambda _b: self._update_enabled())
+        bridge.busyChanged.connect(self._update_enabled)
         bridge.error.connect(self._on_error)
         self._fill_screens()
         self._update_enabled()
@@ -332,7 +332,7 @@ class ProjectorPanel(QWidget):
         self.thumb.setPixmap(QPixmap.fromImage(q).scaled(
             220, 160, Qt.AspectRatioMode.KeepAspectRatio, Qt.TransformationMode.SmoothTransformation))
 
-    def _update_enabled(self) -> None:
+    def _update_enabled(self, *_a) -> None:
         ok = self.bridge.is_connected and not self.bridge.is_busy
         for w in (self.white_btn, self.black_btn, self.level, self.level_btn, self.preset,
                   self.frame, self.pattern_btn, self.line_dir, self.line_pos, self.line_btn):

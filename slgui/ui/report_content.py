@@ -49,12 +49,14 @@ def _geometry_figure(rig, cloud_pts: np.ndarray | None) -> Figure:
 
 
 def _distortion_figure(lens, title: str) -> Figure:
-    """Magnitude of the lens distortion (px) over the image (eq. of the OpenCV model)."""
+    """Magnitude of the lens distortion (px) over the image: distance between each pixel
+    and where its ray would land on an ideal (distortion-free) sensor (OpenCV model)."""
     h, w = lens.height, lens.width
     gx = np.linspace(0, w - 1, 48)
     gy = np.linspace(0, h - 1, 36)
     U, V = np.meshgrid(gx, gy)
-    uu, vv = lens.undistort_pixels(U.ravel(), V.ravel())
+    x, y = lens.undistort_pixels(U.ravel(), V.ravel())          # ideal normalised rays
+    uu, vv = lens.normalized_to_pixels(x, y)                    # where they land without distortion
     mag = np.hypot(U.ravel() - uu, V.ravel() - vv).reshape(U.shape)
     fig = Figure(figsize=(3.6, 3.0))
     ax = fig.add_subplot(1, 1, 1)

@@ -165,7 +165,7 @@ class RigPanel(QWidget):
 
         bridge.connectedChanged.connect(self._on_connected)
         bridge.stateChanged.connect(self._on_state)
-        bridge.busyChanged.connect(lambda _b: self._update_enabled())
+        bridge.busyChanged.connect(self._update_enabled)
         bridge.error.connect(self._on_error)
         self._on_state(bridge.state, None, "")
         self._fill_tree()
@@ -349,7 +349,7 @@ class RigPanel(QWidget):
                 lo, hi = dev.limits
                 spin.setRange(lo, hi)
 
-    def _update_enabled(self) -> None:
+    def _update_enabled(self, *_a) -> None:
         b = self.bridge
         connected, busy = b.is_connected, b.is_busy
         self.connect_btn.setEnabled(not busy)

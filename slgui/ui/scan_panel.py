@@ -188,7 +188,7 @@ class ScanPanel(QWidget):
         self.hdr_check.toggled.connect(self._update_frame_count)
         self.hdr_list.editingFinished.connect(self._update_frame_count)
         bridge.progress.connect(self._on_progress)
-        bridge.busyChanged.connect(lambda _b: self._update_enabled())
+        bridge.busyChanged.connect(self._update_enabled)
         bridge.connectedChanged.connect(self._on_connected)
         bridge.error.connect(self._on_error)
         self._preset_changed()
@@ -340,7 +340,7 @@ class ScanPanel(QWidget):
         if po != ProcessOptions():        # the engine reconstructed with the defaults
             self.result_label.setText("re-processing with the panel's thresholds…")
             run_task(m.reprocess, po, done=lambda m2: self._publish(m2, out),
-                     failed=self._reprocess_failed, name="reprocess")
+                     failed=self._reprocess_failed, name="reprocess", owner=self)
             return
         self._publish(m, out)
 
@@ -435,7 +435,7 @@ class ScanPanel(QWidget):
         self.dark_check.setEnabled(noise.dark is not None)
         self.flat_check.setEnabled(noise.flat is not None)
 
-    def _update_enabled(self) -> None:
+    def _update_enabled(self, *_a) -> None:
         ok = self.bridge.is_connected and not self.bridge.is_busy
         self.run_btn.setEnabled(ok)
         self.cancel_btn.setEnabled(self.bridge.is_busy)

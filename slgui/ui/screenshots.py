@@ -152,6 +152,10 @@ def take_screenshots(out: Path, profile="macro-twin", scene: str = "step-block",
                 page.resize(wz.size())
                 save(page.grab(), f"wizard_page_id{pid}", f"calibration wizard page {pid} "
                                                           f"(not reached: {page.title()})")
+        # a page may still be running a check: stop it, so closing never has to ask
+        if not _wait(app, 30, lambda: not getattr(wz, "busy", False)):
+            b.cancel()
+            _wait(app, 30, lambda: not getattr(wz, "busy", False) and not b.is_busy)
         wz.close()
     win.close()
     _wait(app, 0.5)

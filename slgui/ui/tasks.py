@@ -1,8 +1,9 @@
 """Background work off the GUI thread (exports, reports, sessions, re-processing).
 
-``run_task(fn, *args, done=..., failed=...)`` runs ``fn`` on a worker thread and calls
-``done(result)`` or ``failed(message)`` on the GUI thread. The GUI stays responsive; the
-task's ``running`` flag lets a panel disable its buttons meanwhile.
+``run_task(fn, *args, done=..., failed=..., owner=widget)`` runs ``fn`` on a worker thread
+and calls ``done(result)`` or ``failed(message)`` on the GUI thread — unless ``owner`` (the
+widget that asked) has been deleted meanwhile, then the outcome is dropped. The GUI stays
+responsive; the task's ``running`` flag lets a panel disable its buttons meanwhile.
 """
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import logging
 import threading
 from typing import Callable
 
+import shiboken6
 from PySide6.QtCore import QObject, Qt, Signal, Slot
 
 __all__ = ["Task", "run_task", "active_tasks"]
@@ -23,9 +25,10 @@ class Task(QObject):
     failed = Signal(str)             # message
     _done = Signal(object, object)   # worker -> GUI thread
 
-    def __init__(self, fn: Callable, args=(), name: str = "task", parent=None):
+    def __init__(self, fn: Callable, args=(), name: str = "task", parent=None, owner=None):
         super().__init__(parent)
         self.fn, self.args, self.name = fn, args, name
+        self.owner = owner
         self.running = False
         self._done.connect(self._deliver, Qt.ConnectionType.QueuedConnection)
 
@@ -47,6 +50,9 @@ class Task(QObject):
     def _deliver(self, res, err) -> None:
         self.running = False
         _ACTIVE.discard(self)
+        if self.owner is not None and not shiboken6.isValid(self.owner):
+            log.info("%s finished after its window closed: result dropped", self.name)
+            return
         if err is None:
             self.finished.emit(res)
         else:
@@ -54,8 +60,8 @@ class Task(QObject):
 
 
 def run_task(fn: Callable, *args, done: Callable | None = None, failed: Callable | None = None,
-             name: str = "task") -> Task:
-    t = Task(fn, args, name)
+             name: str = "task", owner=None) -> Task:
+    t = Task(fn, args, name, owner=owner)
     if done is not None:
         t.finished.connect(done)
     if failed is not None:

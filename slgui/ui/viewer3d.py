@@ -125,9 +125,13 @@ class PointCloudViewer(QWidget):
         self.point_size.valueChanged.connect(lambda _v: self.refresh())
         bar.addWidget(self.point_size)
         self.reset_btn = QPushButton(icon("reset-view"), "Reset view")
-        self.reset_btn.setToolTip("Look along the camera's optical axis again")
-        self.reset_btn.clicked.connect(self.reset_view)
+        self.reset_btn.setToolTip("Oblique view of the whole cloud")
+        self.reset_btn.clicked.connect(lambda: self.reset_view(oblique=True))
         bar.addWidget(self.reset_btn)
+        self.sensor_btn = QPushButton(icon("camera"), "Sensor view")
+        self.sensor_btn.setToolTip("Look along the camera's optical axis (what the sensor sees)")
+        self.sensor_btn.clicked.connect(lambda: self.reset_view(oblique=False))
+        bar.addWidget(self.sensor_btn)
         bar.addStretch(1)
         lay.addLayout(bar)
 
@@ -251,7 +255,7 @@ class PointCloudViewer(QWidget):
         self._gen += 1
         gen, data = self._gen, self.data
         mode, budget = self.color_combo.currentData(), self.budget()
-        run_task(_prepare, data, mode, budget, name="viewer",
+        run_task(_prepare, data, mode, budget, name="viewer", owner=self,
                  done=lambda prep: self._draw(gen, data, prep, reset_camera),
                  failed=lambda msg: self.errorOccurred.emit(f"3D view: {msg}"))
 
@@ -265,7 +269,7 @@ class PointCloudViewer(QWidget):
         import pyvista as pv
 
         if gen != self._gen or data is not self.data:
-            return                       # a newer refresh is on its way
+            return                       # a newer refresh is on its way (or closed)
         if prep["error"]:
             self.errorOccurred.emit(prep["error"])
             self.color_combo.blockSignals(True)
@@ -288,7 +292,8 @@ class PointCloudViewer(QWidget):
             vertical=True, position_x=0.86, position_y=0.12, height=0.76, width=0.05,
             title_font_size=14, label_font_size=12, render=False)
         self.info.setText(f"showing {len(dec):,} of {data.count:,} points"
-                          + (f" (every {dec.stride}. pixel)" if dec.stride > 1 else ""))
+                          + (f" (1 pixel in {dec.stride} along rows and columns)"
+                             if dec.stride > 1 else ""))
         if reset_camera or self.reset_view_camera:
             self.reset_view_camera = False
             self._bounds = prep["bounds"]
@@ -297,8 +302,9 @@ class PointCloudViewer(QWidget):
         self._render()
         self.drawn.emit()
 
-    def reset_view(self, render: bool = True) -> None:
-        """Look along the camera's optical axis (the sensor's own view), whole cloud in view."""
+    def reset_view(self, render: bool = True, oblique: bool = True) -> None:
+        """Whole cloud in view: from the sensor's own viewpoint, turned 25° sideways and 20°
+        down when ``oblique`` so relief reads as 3D."""
         if self.display is None and self._bounds is None:
             return
         lo, hi = self._bounds if self._bounds is not None else (
@@ -306,6 +312,10 @@ class PointCloudViewer(QWidget):
         c = (np.asarray(lo) + np.asarray(hi)) / 2
         ren = self.plotter.renderer            # the renderer's methods never render by themselves
         ren.camera_position = [(0.0, 0.0, 0.0), tuple(float(x) for x in c), (0.0, -1.0, 0.0)]
+        if oblique:
+            ren.camera.Azimuth(25.0)
+            ren.camera.Elevation(-20.0)
+            ren.camera.OrthogonalizeViewUp()
         ren.reset_camera(render=False)
         if render:
             self._render()
@@ -377,7 +387,7 @@ class PointCloudViewer(QWidget):
                 data.reference = None
                 self.refresh(reset_camera)
         self.info.setText(f"fitting the {kind} reference…")
-        run_task(build, name="reference", done=done, failed=failed)
+        run_task(build, name="reference", done=done, failed=failed, owner=self)
         return True
 
     # -- picking --------------------------------------------------------------------------------------
@@ -475,6 +485,7 @@ class PointCloudViewer(QWidget):
         self.plotter.screenshot(str(path))
 
     def close_viewer(self) -> None:
+        self._gen += 1                   # drop draws still being prepared
         try:
             self.plotter.close()
         except Exception as e:      # VTK teardown must never crash the app

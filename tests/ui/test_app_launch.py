@@ -96,3 +96,14 @@ def test_bad_profile_on_the_command_line_exits_2(tmp_path):
                        capture_output=True, text=True, timeout=60,
                        env={**__import__("os").environ, "SLGUI_CONFIG_DIR": str(tmp_path)})
     assert r.returncode == 2 and "no-such-rig" in r.stderr
+
+
+def test_slgui_gui_command_passes_its_options(monkeypatch):
+    import slgui_app.main as app_main
+    from slgui.cli.main import build_parser
+
+    seen = []
+    monkeypatch.setattr(app_main, "main", lambda argv=None: seen.append(argv) or 0)
+    args = build_parser().parse_args(["gui", "--profile", "micro-twin", "--quit-after", "2"])
+    assert args.func(args) == 0
+    assert seen == [["--profile", "micro-twin", "--quit-after", "2.0"]]

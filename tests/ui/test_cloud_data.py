@@ -99,3 +99,30 @@ def test_section_profile_through_the_apex(sphere_scan):
         d.section(a, a)
     with pytest.raises(ValueError, match="no 3D point|outside"):
         d.point_at(0, 10**6)
+
+
+def test_height_is_measured_from_the_plate_not_tilted_by_the_steps():
+    """Step block 1 / 2.5 / 5 mm on a plate: heights along a row read the step heights."""
+    twin = TwinRig.macro(camera=(200, 150), projector=(320, 240))
+    ps = make_preset("multifreq", 320, 240)
+    res = reconstruct(twin.rig, ps, twin.capture_set(twin.view(scenes.make("step-block")), ps,
+                                                     rng=np.random.default_rng(2)))
+    d = CloudData.from_scan(res)
+    rows, cols = np.nonzero(d.valid)
+    h = d.scalars("height", rows, cols)
+    levels = np.sort(np.unique(np.round(h[np.abs(h) < 8] * 2) / 2))   # 0.5 mm bins
+    counts = {lv: int(np.sum(np.abs(h - lv) < 0.25)) for lv in (0.0, 1.0, 2.5, 5.0)}
+    assert counts[0.0] > 0.4 * len(h)                       # the plate sits at zero
+    for lv in (1.0, 2.5, 5.0):                              # each step at its height
+        assert counts[lv] > 0.03 * len(h), (lv, counts, levels)
+
+
+def test_report_distortion_figure_is_in_pixels():
+    """The report's distortion map: a few px at the corners of a 320x240 twin camera
+    (k1 = -0.12), not the size of the image."""
+    from slgui.ui.report_content import _distortion_figure
+
+    lens = TwinRig.macro(camera=(320, 240)).rig.camera
+    fig = _distortion_figure(lens, "camera")
+    levels = np.asarray(fig.axes[0].collections[0].levels)
+    assert levels.min() >= 0 and 0.5 < levels.max() < 40

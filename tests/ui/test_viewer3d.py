@@ -84,7 +84,7 @@ def test_display_budget_decimates_but_measures_full_resolution(viewer, qtbot):
     with qtbot.waitSignal(viewer.drawn, timeout=30000):
         viewer.refresh()
     assert viewer.display.stride > 1 and len(viewer.display) < full / 3
-    assert "every" in viewer.info.text()
+    assert "1 pixel in" in viewer.info.text()
     p = viewer.pick_index(10)
     r, c = viewer.picks[-1]
     np.testing.assert_allclose(p, viewer.data.points[r, c])
