@@ -70,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     from slgui.ui.main_window import MainWindow
 
     win = MainWindow(profile=args.profile, connect=not args.disconnected)
+    win.install_exception_hook()
     win.show()
     if args.quit_after is not None:
         QTimer.singleShot(int(max(0.0, args.quit_after) * 1000), win.close)

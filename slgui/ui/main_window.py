@@ -512,6 +512,24 @@ class MainWindow(QMainWindow):
             self.message_box = box
             box.open()
 
+    def install_exception_hook(self) -> None:
+        """Unexpected exceptions (a bug in a slot) are logged and shown in the Messages
+        panel and status bar; the application keeps running."""
+        import sys
+        import traceback
+
+        previous = sys.excepthook
+
+        def hook(kind, value, tb):
+            if issubclass(kind, KeyboardInterrupt):
+                return previous(kind, value, tb)
+            log.error("unhandled exception:\n%s", "".join(traceback.format_exception(kind, value, tb)))
+            try:
+                self.report_error("internal error", f"{kind.__name__}: {value} (details in the log)")
+            except RuntimeError:          # the window is already gone
+                previous(kind, value, tb)
+        sys.excepthook = hook
+
     def _bridge_error(self, source: str, message: str) -> None:
         self.log_view.add(logging.ERROR, source, message)
         self.statusBar().showMessage(f"{source}: {message}", 12000)

@@ -64,6 +64,7 @@ class ScanPanel(QWidget):
         self._run_id: int | None = None
         self._patterns = None
         self._settings: dict = {}
+        self._frame_total = 0
         self.last_result = None
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)
@@ -298,6 +299,7 @@ class ScanPanel(QWidget):
             return False
         self._patterns = seq.patterns
         self._settings = self.settings()
+        self._frame_total = seq.frame_count()
         self.progress.setRange(0, seq.frame_count())
         self.progress.setValue(0)
         self.progress.setFormat("%v / %m frames")
@@ -351,7 +353,7 @@ class ScanPanel(QWidget):
     def _publish(self, m, out) -> None:
         self.result_label.setText(
             f"{m.scan.count:,} points ({100 * m.scan.coverage:.1f} % of the image) · "
-            f"{len(out.frames)} frames in {out.duration_s:.2f} s · {out.frame_rate_hz:.1f} fps · "
+            f"{self._frame_total} frames in {out.duration_s:.2f} s · {out.frame_rate_hz:.1f} fps · "
             f"{out.mode}")
         self.measurementReady.emit(m)
 

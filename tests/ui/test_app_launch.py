@@ -107,3 +107,16 @@ def test_slgui_gui_command_passes_its_options(monkeypatch):
     args = build_parser().parse_args(["gui", "--profile", "micro-twin", "--quit-after", "2"])
     assert args.func(args) == 0
     assert seen == [["--profile", "micro-twin", "--quit-after", "2.0"]]
+
+
+def test_unexpected_exceptions_are_shown_not_fatal(window, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys, "excepthook", sys.excepthook)     # restored afterwards
+    window.install_exception_hook()
+    try:
+        raise KeyError("boom")
+    except KeyError:
+        sys.excepthook(*sys.exc_info())
+    assert "internal error: KeyError" in window.statusBar().currentMessage()
+    assert "boom" in window.log_view.text()

@@ -71,3 +71,29 @@ def test_preview_controls_follow_the_rig_state(window, qtbot):
         window.rig_panel.disconnect()
     assert not p.live_btn.isEnabled() and not p.exposure.isEnabled()
     assert np.isfinite(window.bridge.fps)
+
+
+def test_zoom_with_the_mouse_wheel_and_pan(window, qtbot):
+    from PySide6.QtCore import QPoint, QPointF, Qt
+    from PySide6.QtGui import QWheelEvent
+    from PySide6.QtWidgets import QApplication
+
+    p = window.preview
+    window.tabs.setCurrentIndex(0)
+    assert p.snap()
+    qtbot.waitUntil(lambda: p.canvas.image is not None, timeout=10000)
+    vb = p.canvas.plot.getViewBox()
+    assert vb.state["mouseEnabled"] == [True, True] and vb.state["aspectLocked"]
+    (x0, x1), _ = vb.viewRange()
+    gv = p.canvas.view.ui.graphicsView
+    centre = vb.mapViewToScene(QPointF(80, 60))
+    pos = gv.mapFromScene(centre)
+    ev = QWheelEvent(QPointF(pos), QPointF(gv.viewport().mapToGlobal(pos)), QPoint(0, 0),
+                     QPoint(0, 240), Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier,
+                     Qt.ScrollPhase.NoScrollPhase, False)
+    QApplication.sendEvent(gv.viewport(), ev)
+    (z0, z1), _ = vb.viewRange()
+    assert (z1 - z0) < 0.9 * (x1 - x0)                 # zoomed in
+    vb.translateBy(x=10)
+    (t0, t1), _ = vb.viewRange()
+    assert abs((t0 - z0) - 10) < 1e-6                  # panned

@@ -102,3 +102,16 @@ def test_settings_round_trip(qtbot, window):
     assert other.settings() == state
     other.restore({"preset": "no-such", "steps": "many"})     # ignored, no exception
     assert other.preset.currentData() == "graycode-ps"
+
+
+def test_hdr_scan_through_the_panel(window, qtbot):
+    sp = window.scan_panel
+    sp.preset.setCurrentIndex(sp.preset.findData("thesis"))
+    sp.hdr_check.setChecked(True)
+    sp.hdr_list.setText("1200, 4800")
+    assert sp.start()
+    qtbot.waitUntil(lambda: window.measurement is not None, timeout=60000)
+    m = window.measurement
+    assert m.settings["exposures_us"] == [1200.0, 4800.0] and m.settings["hdr"]
+    assert m.scan.count > 0.5 * m.scan.valid.size
+    assert "12 frames" in sp.result_label.text()          # 6 patterns x 2 exposures
