@@ -7,14 +7,13 @@ import json
 import logging
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtCore import QByteArray, Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (QDockWidget, QFileDialog, QFrame, QLabel, QMainWindow,
                                QMessageBox, QProgressBar, QScrollArea, QTabWidget, QWidget)
 
 from .. import __version__
 from ..engine.state import RunState
-from . import theme
 from .bridge import EngineBridge
 from .docs_browser import DocsBrowser, doc_pages, page_title
 from .file_ops import FileOps
