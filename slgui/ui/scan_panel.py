@@ -137,6 +137,19 @@ class ScanPanel(QWidget):
         af.addRow("Exposures", hdr_row)
         af.addRow("Timing", self.sync)
         af.addRow("Corrections", noise_row)
+        cal_row = QHBoxLayout()
+        self.dark_btn = QPushButton("Capture dark frames")
+        self.dark_btn.setToolTip("Blank projector, 10 frames averaged at the exposure(s) above: "
+                                 "the dark-frame table (thesis 5.3.2)")
+        self.dark_btn.clicked.connect(self.capture_dark)
+        self.flat_btn = QPushButton("Capture flat field")
+        self.flat_btn.setToolTip("Uniform white on a uniform target, 10 frames: per-pixel "
+                                 "gain (put a white card under the sensor first)")
+        self.flat_btn.clicked.connect(self.capture_flat)
+        cal_row.addWidget(self.dark_btn)
+        cal_row.addWidget(self.flat_btn)
+        cal_row.addStretch(1)
+        af.addRow("Noise", cal_row)
         lay.addWidget(abox)
 
         rbox = QGroupBox("Processing")
@@ -311,6 +324,47 @@ class ScanPanel(QWidget):
         self._run_id = run_id
         return True
 
+    def capture_dark(self) -> bool:
+        """Run DarkFrames at the panel's exposure(s); the Dark correction becomes available."""
+        from ..engine.sequences import DarkFrames
+
+        self._show_error("")
+        try:
+            exps = self.hdr_exposures() or (self.exposure.value(),)
+            seq = DarkFrames(exposures_us=tuple(exps), frames=10, label="dark frames")
+        except ValueError as e:
+            self._show_error(str(e))
+            return False
+        return self._noise_run(seq, "dark frames")
+
+    def capture_flat(self) -> bool:
+        """Run FlatFieldCapture at the panel's exposure; the Flat correction becomes available."""
+        from ..engine.sequences import FlatFieldCapture
+
+        self._show_error("")
+        return self._noise_run(FlatFieldCapture(exposure_us=self.exposure.value(), frames=10,
+                                                label="flat field"), "flat field")
+
+    def _noise_run(self, seq, what: str) -> bool:
+        self.progress.setRange(0, seq.frame_count())
+        self.progress.setValue(0)
+        self.progress.setFormat("%v / %m frames")
+        self.result_label.setText(f"capturing {what}…")
+
+        def done(res):
+            self._run_id = None
+            self.result_label.setText(f"{what}: {res.reason.value}" + (
+                "" if res.ok else f" ({res.message})"))
+            self._grey_unsupported()
+            if res.ok:
+                (self.dark_check if what == "dark frames" else self.flat_check).setChecked(True)
+        run_id = self.bridge.run(seq, done=done)
+        if run_id is None:
+            self.result_label.setText("")
+            return False
+        self._run_id = run_id
+        return True
+
     def cancel(self) -> None:
         if self.bridge.is_busy:
             self.result_label.setText("canceling…")
@@ -440,4 +494,6 @@ class ScanPanel(QWidget):
     def _update_enabled(self, *_a) -> None:
         ok = self.bridge.is_connected and not self.bridge.is_busy
         self.run_btn.setEnabled(ok)
+        self.dark_btn.setEnabled(ok)
+        self.flat_btn.setEnabled(ok)
         self.cancel_btn.setEnabled(self.bridge.is_busy)

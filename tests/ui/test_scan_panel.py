@@ -115,3 +115,21 @@ def test_hdr_scan_through_the_panel(window, qtbot):
     assert m.settings["exposures_us"] == [1200.0, 4800.0] and m.settings["hdr"]
     assert m.scan.count > 0.5 * m.scan.valid.size
     assert "12 frames" in sp.result_label.text()          # 6 patterns x 2 exposures
+
+
+def test_noise_calibration_makes_corrections_available(window, qtbot):
+    sp = window.scan_panel
+    assert not sp.flat_check.isEnabled()
+    assert sp.capture_dark()
+    qtbot.waitUntil(lambda: "dark frames: completed" in sp.result_label.text(), timeout=60000)
+    assert sp.dark_check.isEnabled() and sp.dark_check.isChecked()
+    assert 4800.0 in window.bridge.engine.noise.dark.frames
+    window.projector_panel.show_level(255)
+    assert sp.capture_flat()
+    qtbot.waitUntil(lambda: "flat field: completed" in sp.result_label.text(), timeout=60000)
+    assert sp.flat_check.isEnabled() and sp.flat_check.isChecked()
+    seq = sp.build_sequence()
+    assert seq.dark_correction and seq.flat_field
+    assert sp.start()                                   # a corrected scan runs
+    qtbot.waitUntil(lambda: window.measurement is not None, timeout=60000)
+    assert window.measurement.settings["flat_field"] is True
