@@ -104,7 +104,8 @@ class ImageCanvas(QWidget):
         self._image = a
         if levels is None and (fit_levels or self.auto_levels or not self._levels_set):
             levels = auto_levels(np.nan_to_num(a, nan=float(np.nanmin(a)) if np.isfinite(a).any() else 0.0))
-        self.view.setImage(a, autoRange=first, autoLevels=False, autoHistogramRange=first,
+        self.view.setImage(a, autoRange=first, autoLevels=False,
+                           autoHistogramRange=first or fit_levels,
                            levels=levels if levels is not None else self.view.getLevels())
         if levels is not None:
             self._levels_set = True

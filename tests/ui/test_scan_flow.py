@@ -159,3 +159,14 @@ def test_open_a_folder_that_is_not_a_session(win, qtbot, tmp_path):
     assert "session" in sig.args[1]
     assert "session" in win.log_view.text()
     win.message_box.close()
+
+
+def test_each_map_gets_its_own_levels(win):
+    win.maps.show_map("coord:u")
+    lo_u, hi_u = win.maps.canvas.view.getLevels()
+    win.maps.show_map("modulation")
+    lo_m, hi_m = win.maps.canvas.view.getLevels()
+    mod = win.measurement.scan.corr.modulation
+    assert hi_u > 100 and hi_m <= np.nanmax(mod) + 1e-3 and hi_m < hi_u
+    hist_lo, hist_hi = win.maps.canvas.view.getHistogramWidget().item.vb.viewRange()[1]
+    assert hist_hi < 2 * np.nanmax(mod)                 # the histogram follows the map
