@@ -217,6 +217,27 @@ class Engine:
         return self._idle_cmd(lambda p: self._devs.focus.move_to(p, timeout_s=timeout_s),
                               float(position_mm))
 
+    def set_rig(self, rig) -> cf.Future:
+        """Use calibration ``rig`` (:class:`~slgui.core.rig.Rig`) for the scans from now on,
+        e.g. the one the calibration wizard just saved; sizes must match the devices."""
+        from ..core.rig import Rig
+
+        if not isinstance(rig, Rig):
+            raise ValueError(f"set_rig needs a slgui.core.rig.Rig, got {type(rig).__name__}")
+
+        def apply(r):
+            cam, prj = self._devs.camera, self._devs.projector
+            if tuple(prj.resolution) != (r.projector.width, r.projector.height):
+                raise ValueError(f"calibration is for a {r.projector.width}x{r.projector.height} "
+                                 f"projector but the rig's is {prj.resolution[0]}x{prj.resolution[1]}")
+            h, w = cam.sensor_shape
+            if (w, h) != (r.camera.width, r.camera.height):
+                raise ValueError(f"calibration is for a {r.camera.width}x{r.camera.height} camera "
+                                 f"but the rig's is {w}x{h}")
+            self._devs.rig = r
+
+        return self._idle_cmd(apply, rig)
+
     # -- state -------------------------------------------------------------------------
     def status(self) -> EngineStatus:
         with self._lock:

@@ -268,6 +268,10 @@ class EngineBridge(QObject):
     def move_focus(self, position_mm: float, done=None) -> bool:
         return self._command("focus", lambda: self._engine.move_focus(position_mm), done)
 
+    def set_rig(self, rig, done=None) -> bool:
+        """Use calibration ``rig`` for the following scans (errors: ``error("calibration", ...)``)."""
+        return self._command("calibration", lambda: self._engine.set_rig(rig), done)
+
     def set_twin_scene(self, name: str, **params) -> bool:
         """Twin rigs: put scene ``name`` (``slgui.sim.scenes.NAMES``) under the sensor."""
         bench = self._engine.bench

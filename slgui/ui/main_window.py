@@ -169,6 +169,8 @@ class MainWindow(QMainWindow):
             i = self.tabs.addTab(_scrolled(w, keep_width=False), icon("diagnostics"), spec.title)
             self.tabs.setTabToolTip(i, spec.tip)
             self.optional[spec.key] = w
+            if hasattr(w, "lutApplied"):          # intensity calibration -> scan patterns
+                w.lutApplied.connect(self._apply_lut)
 
     def show_panel(self, key: str) -> None:
         """Bring a diagnostics panel's tab to the front."""
@@ -476,9 +478,28 @@ class MainWindow(QMainWindow):
                               dialog=True)
             return False
         self.wizard = w
+        if hasattr(w, "rigSaved"):                # a new calibration goes straight into use
+            w.rigSaved.connect(self.use_rig_file)
         w.setWindowModality(Qt.WindowModality.NonModal)
         w.show()
         return True
+
+    def _apply_lut(self, lut) -> None:
+        self.scan_panel.set_lut(lut)
+        self.log_view.add(logging.INFO, "scan", f"intensity LUT applied to the patterns: "
+                                                 f"{self.scan_panel.lut_label.text()}")
+
+    def use_rig_file(self, path) -> bool:
+        """Make the calibration in ``path`` the connected rig's (after the wizard saves it)."""
+        from ..io.rigfile import load_rig
+
+        try:
+            rig = load_rig(path)
+        except ValueError as e:
+            self.report_error("calibration", str(e))
+            return False
+        return self.bridge.set_rig(rig, done=lambda _r: self.log_view.add(
+            logging.INFO, "calibration", f"calibration {path} is now in use"))
 
     def open_docs(self, page: Path | None = None) -> DocsBrowser:
         if self.docs is None:

@@ -66,6 +66,7 @@ class ScanPanel(QWidget):
         self._settings: dict = {}
         self._frame_total = 0
         self.last_result = None
+        self._lut = None            # IntensityLUT applied to the phase frames (intensity panel)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(MARGIN, MARGIN, MARGIN, MARGIN)
         lay.setSpacing(SPACING)
@@ -98,6 +99,10 @@ class ScanPanel(QWidget):
         pf.addRow("Period", self.period)
         pf.addRow("CRT periods", crt_row)
         pf.addRow("Angle", self.angle)
+        self.lut_label = QLabel("linear (no LUT)")
+        self.lut_label.setToolTip("Intensity LUT pre-distorting the phase patterns; apply one from "
+                                  "the Intensity LUT panel (thesis 3.2.1)")
+        pf.addRow("LUT", self.lut_label)
         self.frames_label = QLabel("")
         self.frames_label.setObjectName("hint")
         pf.addRow("", self.frames_label)
@@ -225,12 +230,23 @@ class ScanPanel(QWidget):
             p["angle_deg"] = self.angle.value()
         return p
 
+    def set_lut(self, lut) -> None:
+        """Pre-distort the phase frames of every following scan with ``lut``
+        (:class:`~slgui.core.patterns.IntensityLUT`; None = linear)."""
+        self._lut = lut
+        if lut is None:
+            self.lut_label.setText("linear (no LUT)")
+        else:
+            kind = f"gamma {lut.gamma:.2f}" if lut.kind == "gamma" else lut.kind
+            self.lut_label.setText(f"{kind}, levels {lut.lo:.0f}..{lut.hi:.0f}")
+
     def build_patterns(self):
         devs = self.bridge.devices
         if devs is None:
             raise ValueError("connect a rig first")
         w, h = devs.projector.resolution
-        return make_preset(self.preset.currentData(), w, h, **self.preset_params())
+        ps = make_preset(self.preset.currentData(), w, h, **self.preset_params())
+        return ps if self._lut is None else ps.with_lut(self._lut.to_dict())
 
     def hdr_exposures(self) -> tuple[float, ...]:
         if not self.hdr_check.isChecked():

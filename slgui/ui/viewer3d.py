@@ -267,9 +267,12 @@ class PointCloudViewer(QWidget):
 
     def _draw(self, gen: int, data, prep: dict, reset_camera: bool) -> None:
         import pyvista as pv
+        import shiboken6
 
         if gen != self._gen or data is not self.data:
             return                       # a newer refresh is on its way (or closed)
+        if not (shiboken6.isValid(self.point_size) and shiboken6.isValid(self.color_combo)):
+            return                       # the window is being torn down under the task
         if prep["error"]:
             self.errorOccurred.emit(prep["error"])
             self.color_combo.blockSignals(True)

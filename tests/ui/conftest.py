@@ -26,17 +26,17 @@ def _temp_config(tmp_path_factory, monkeypatch):
     return d
 
 
-def small_profile(kind: str = "macro", camera=(160, 120), projector=(256, 192), **twin):
-    """A bundled twin profile shrunk for fast tests (same optics, fewer pixels)."""
+def small_profile(kind: str = "macro", camera=(160, 120), projector=(256, 192), **overrides):
+    """A bundled twin profile shrunk for fast tests (same optics, fewer pixels);
+    ``overrides`` are TwinRig overrides (``supersample=2``, ``jitter_px=1``, ...)."""
     from slgui.io.profiles import load_profile
 
     prof = load_profile(f"{kind}-twin")
     tw = dict(prof.twin)
     tw.pop("camera", None)
     params = dict(tw.get("params", {}))
-    params.update(camera=list(camera), projector=list(projector))
+    params.update(camera=list(camera), projector=list(projector), **overrides)
     tw["params"] = params
-    tw.update(twin)
     return dataclasses.replace(prof, twin=tw)
 
 
