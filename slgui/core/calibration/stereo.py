@@ -3,7 +3,9 @@
 1. The camera is calibrated from the board corners it sees (Zhang, via OpenCV).
 2. The projector is calibrated as an inverse camera from the same corners carried into
    the projector image by the decoded phase maps (thesis 3.2.3).
-3. Stereo extrinsics: every pose seen by both gives ``R_i = R_p,i R_c,i^T`` and
+3. Stereo extrinsics: each pose gives the camera's and the projector's extrinsic matrix
+   with respect to the board, ``M_C = [R_C T_C]`` and ``M_P = [R_P T_P]`` (thesis eqs.
+   17-18); every pose seen by both gives ``R_i = R_p,i R_c,i^T`` and
    ``T_i = t_p,i - R_i t_c,i``; their chordal mean / median start the joint solve.
 4. Joint bundle adjustment of both lenses, ``R, T`` and all board poses
    (:func:`slgui.core.calibration.bundle.bundle_adjust`).
