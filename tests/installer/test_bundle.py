@@ -2,11 +2,10 @@
 installer/slgui.spec, then run it headless: --version, a twin scan to a PLY through the
 CLI, and the GUI under the virtual display for a few seconds, closed cleanly.
 
-Marked slow (about 10 minutes on two cores, most of it PyInstaller's analysis):
-    scripts/run-tests -m slow tests/installer
+It runs with the whole suite: the build takes about 2.5 minutes on two cores (most of it
+PyInstaller's analysis). Alone: scripts/run-tests tests/installer
 """
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,14 +14,11 @@ import pytest
 
 import slgui
 
-pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def bundle(tmp_path_factory):
-    if shutil.which("pyinstaller", path=str(Path(sys.executable).parent)) is None:
-        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "pyinstaller>=6.10"], check=True)
     dist = tmp_path_factory.mktemp("dist")
     work = tmp_path_factory.mktemp("build")
     r = subprocess.run([sys.executable, "-m", "PyInstaller", "--noconfirm", "--log-level", "WARN",
