@@ -20,7 +20,6 @@
 from __future__ import annotations
 
 import argparse
-import io
 import re
 import sys
 from pathlib import Path
@@ -39,6 +38,7 @@ from ..io.atomic import atomic_write_bytes
 from ..io.images import IMAGE_EXTS, read_grey
 from ..io.lutfile import save_lut
 from ..io.opencv_yaml import RIG_STYLES, load_camera_yaml, save_opencv_yaml
+from ..io.report import figure_png
 from ..io.patternset import frame_files, load_frames, load_pattern_set
 from ..io.rigfile import load_rig, save_rig
 
@@ -362,6 +362,4 @@ def _plot_png(cal, lut, check, drift) -> bytes:
         a.plot(c.levels, c.spatial_std, ".", ms=3)
         a.set(xlabel="projected level", ylabel="ROI std (grey levels)", title="ROI noise")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    return buf.getvalue()
+    return figure_png(fig, dpi=100, tight=False)

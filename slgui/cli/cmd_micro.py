@@ -275,13 +275,9 @@ def register(subparsers) -> None:
 
 # --------------------------------------------------------------------------- experiments
 def _save_plot(fig, path) -> None:
-    import io
+    from ..io.report import save_figure_png
 
-    from ..io.atomic import atomic_write_bytes
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path, dpi=110)
 
 
 def _figure():

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from ..core.patterns import PRESETS, make_preset
-from ..io.lutfile_bridge import load_lut_dict
+from ..io.lutfile import load_lut
 from ..io.patternset import write_pattern_set
 
 
@@ -38,7 +38,10 @@ def run(args: argparse.Namespace) -> int:
         params["angle_deg"] = args.angle
     ps = make_preset(args.preset, args.width, args.height, **params)
     if args.lut:
-        ps = ps.with_lut(load_lut_dict(args.lut, ps.bit_depth))
+        lut, _meta = load_lut(args.lut)
+        if lut.bit_depth != ps.bit_depth:
+            raise ValueError(f"LUT {args.lut} is for {lut.bit_depth}-bit patterns, the set is {ps.bit_depth}-bit")
+        ps = ps.with_lut(lut.to_dict())
     write_pattern_set(ps, args.out)
     print(f"wrote {len(ps.frames)} frames of preset {ps.preset} ({ps.description}) for a "
           f"{ps.width}x{ps.height} projector to {args.out}")

@@ -6,13 +6,12 @@ reports (the GUI draws its own live plots with pyqtgraph).
 """
 from __future__ import annotations
 
-import io
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..io.atomic import atomic_write_bytes
+from ..io.report import save_figure_png
 
 __all__ = ["save_png", "plot_plane_z", "plot_step_block", "plot_stability", "plot_xy_grid",
            "plot_xyz_compensation", "plot_phase_lut", "plot_acceptance", "plot_angle"]
@@ -26,9 +25,7 @@ def _fig(w=7.0, h=4.2, rows=1, cols=1):
 
 
 def save_png(fig: Figure, path, dpi: int = 120) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure_png(fig, path, dpi=dpi, tight=False)
 
 
 def plot_plane_z(res, title="Depth error of a plane moved in z (thesis fig. 34)") -> Figure:

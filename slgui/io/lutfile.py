@@ -6,8 +6,8 @@ JSON object, written atomically::
      "lut": IntensityLUT.to_dict(),            # what pattern manifests store
      "calibration": {...}}                     # response curve, segment, fits, residuals
 
-``slgui.io.lutfile_bridge.load_lut_dict`` (pattern generation) reads the ``lut`` key of
-these files; :func:`load_lut` returns the :class:`IntensityLUT` and the metadata.
+:func:`load_lut` returns the :class:`IntensityLUT` (what ``slgui patterns --lut`` and the
+pattern manifests use) and the metadata.
 """
 from __future__ import annotations
 

@@ -33,9 +33,23 @@ from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
 
 from .._version import __version__
-from .atomic import atomic_write, atomic_write_text
+from .atomic import atomic_write, atomic_write_bytes, atomic_write_text
 
-__all__ = ["Report", "Section", "format_value"]
+__all__ = ["Report", "Section", "format_value", "figure_png", "save_figure_png"]
+
+
+def figure_png(fig: Figure, dpi: int = 130, tight: bool = True) -> bytes:
+    """A matplotlib figure rendered to PNG bytes (Agg, no display needed)."""
+    if fig.canvas is None or not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, **({"bbox_inches": "tight"} if tight else {}))
+    return buf.getvalue()
+
+
+def save_figure_png(fig: Figure, path, dpi: int = 130, tight: bool = True) -> None:
+    """Write a figure as a PNG file atomically (no partial plot on failure)."""
+    atomic_write_bytes(path, figure_png(fig, dpi, tight))
 
 _STATUS = {"PASS": "#1b7f3b", "FAIL": "#b3261e", "WARN": "#9a6700"}
 
@@ -119,11 +133,8 @@ class Section:
         """A matplotlib figure, rasterised once for both outputs."""
         if not isinstance(fig, Figure):
             raise ValueError("figure() needs a matplotlib Figure")
-        FigureCanvasAgg(fig)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
         w, h = fig.get_size_inches()
-        self.blocks.append(_Figure(buf.getvalue(), caption, float(h / w)))
+        self.blocks.append(_Figure(figure_png(fig, dpi), caption, float(h / w)))
         return self
 
     def image(self, img: np.ndarray, caption: str | None = None, cmap: str = "gray",

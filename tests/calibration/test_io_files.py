@@ -9,7 +9,6 @@ from slgui.core.lens import Lens
 from slgui.core.patterns import IntensityLUT
 from slgui.core.rig import Rig
 from slgui.io.lutfile import load_lut, save_lut
-from slgui.io.lutfile_bridge import load_lut_dict
 from slgui.io.opencv_yaml import (RIG_STYLES, load_camera_yaml, load_opencv_yaml,
                                   rig_to_opencv_text, save_camera_yaml, save_opencv_yaml)
 
@@ -32,7 +31,7 @@ def test_lut_file_round_trip_and_bridge(tmp_path):
     back, meta = load_lut(p)
     assert back.kind == "table" and np.allclose(back.table, table, atol=1e-4)
     assert meta["noise"] is None and meta["curve"] == [0, 1, 2]        # JSON-safe
-    assert load_lut_dict(p)["kind"] == "table"           # the pattern generator reads it
+    assert back.to_dict()["kind"] == "table"             # what the pattern manifest stores
     g = IntensityLUT(kind="gamma", gamma=2.2, lo=10, hi=240)
     save_lut(g, p)
     assert load_lut(p)[0].gamma == 2.2 and list(tmp_path.iterdir()) == [p]   # no temp files

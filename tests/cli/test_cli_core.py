@@ -109,3 +109,18 @@ def test_patterns_refuses_non_empty_output(tmp_path):
     assert r.returncode == 2 and "not empty" in r.stderr
     r = run("patterns", "--out", tmp_path / "y", "--width", "0")
     assert r.returncode == 2 and "positive" in r.stderr and not (tmp_path / "y").exists()
+
+
+def test_patterns_with_an_intensity_lut_file(tmp_path):
+    from slgui.core.patterns import IntensityLUT, PatternSet
+    from slgui.io.lutfile import save_lut
+
+    lut = IntensityLUT(kind="gamma", gamma=2.2, lo=30, hi=220)
+    save_lut(lut, tmp_path / "proj.lut.json")
+    assert main(["patterns", "--out", str(tmp_path / "p"), "--width", "64", "--height", "48",
+                 "--preset", "thesis", "--lut", str(tmp_path / "proj.lut.json")]) == 0
+    m = json.loads((tmp_path / "p" / "manifest.json").read_text())
+    assert PatternSet.from_manifest(m).lut == lut.to_dict()
+    (tmp_path / "bare.json").write_text(json.dumps(lut.to_dict()))     # not a LUT file
+    r = run("patterns", "--out", tmp_path / "q", "--lut", tmp_path / "bare.json")
+    assert r.returncode == 2 and "LUT file" in r.stderr and not (tmp_path / "q").exists()
